@@ -39,7 +39,9 @@ inputs() {
     src/insect_msgs/CMakeLists.txt src/insect_msgs/package.xml
   find src/insect_msgs/msg src/insect_msgs/srv -type f -name '*.*' | LC_ALL=C sort
   for pkg in "${packages[@]}"; do
-    printf '%s\n' "src/$pkg/setup.py" "src/$pkg/setup.cfg" "src/$pkg/package.xml" "src/$pkg/resource/$pkg"
+    printf '%s\n' "src/$pkg/setup.py" "src/$pkg/package.xml" "src/$pkg/resource/$pkg"
+    # only packages with executables have one (it sends them to lib/<pkg>/ for colcon)
+    if [ -f "src/$pkg/setup.cfg" ]; then printf '%s\n' "src/$pkg/setup.cfg"; fi
   done
 }
 inputs_hash() {
@@ -137,8 +139,12 @@ step cmake-install cmake --install "$build"
 say "installing ${packages[*]} (editable) into $venv"
 pkg_dirs=()
 for pkg in "${packages[@]}"; do pkg_dirs+=("$repo/src/$pkg"); done
-step pip-project "$venv/bin/python" -m pip install --disable-pip-version-check --no-deps \
-  --no-build-isolation $(printf -- '-e %s ' "${pkg_dirs[@]}")
+# One pip call per package, in dependency order: when an executable moves from one package to
+# another, uninstalling the old version of the first must not delete what the second installed.
+for dir in "${pkg_dirs[@]}"; do
+  step "pip-$(basename "$dir")" "$venv/bin/python" -m pip install --disable-pip-version-check \
+    --no-deps --no-build-isolation -e "$dir"
+done
 step ament-layout "$venv/bin/python" "$repo/scripts/ament_layout.py" --prefix "$venv" "${pkg_dirs[@]}"
 
 # --- 6. Check -------------------------------------------------------------------------------------

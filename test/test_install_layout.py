@@ -19,6 +19,8 @@ REPO = Path(__file__).resolve().parents[1]
 VENV = Path(sys.prefix)
 PYTHON_PACKAGES = ['insect_aero', 'insect_stability', 'insect_sim']
 ALL_PACKAGES = ['insect_msgs', *PYTHON_PACKAGES]
+#: the pure libraries (docs/ARCHITECTURE.md): no executables, no ROS dependency
+LIBRARIES = ['insect_aero', 'insect_stability']
 
 
 def declared_console_scripts(package: str) -> dict[str, str]:
@@ -32,7 +34,7 @@ def declared_console_scripts(package: str) -> dict[str, str]:
                     specs = ast.literal_eval(value)
                     return dict(tuple(part.strip() for part in spec.split('=', 1))
                                 for spec in specs)
-    raise AssertionError(f'src/{package}/setup.py declares no console_scripts')
+    return {}
 
 
 def ros2_run_executables(package: str) -> list[str]:
@@ -71,8 +73,21 @@ def test_every_console_script_is_where_ros2_run_looks(package):
             assert path.read_text().startswith(f'#!{VENV}/bin/python'), path
 
 
-@pytest.mark.parametrize('package', PYTHON_PACKAGES)
-def test_setup_cfg_sends_scripts_to_lib_for_colcon(package):
+@pytest.mark.parametrize('package', LIBRARIES)
+def test_libraries_have_no_executables_and_no_ros_dependency(package):
+    assert declared_console_scripts(package) == {}
+    assert ros2_run_executables(package) == []
+    manifest = ET.parse(REPO / 'src' / package / 'package.xml').getroot()
+    depends = {d.text for d in manifest.iter() if d.tag.endswith('depend')}
+    assert not depends & {'rclpy', 'insect_msgs', 'std_msgs', 'rosgraph_msgs', 'geometry_msgs'}
+
+
+def test_every_node_executable_is_in_insect_sim():
+    assert {'kinematics_node', 'aero_node', 'dynamics_node', 'estimator_node', 'recorder',
+            'player', 'insect-hover'} == set(declared_console_scripts('insect_sim'))
+
+
+def test_setup_cfg_sends_scripts_to_lib_for_colcon(package='insect_sim'):
     text = (REPO / 'src' / package / 'setup.cfg').read_text()
     assert f'script_dir=$base/lib/{package}' in text
     assert f'install_scripts=$base/lib/{package}' in text

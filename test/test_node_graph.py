@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 from insect_aero.kinematics import wing_angles
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
+from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
                                      TOPIC_STATE)
-from insect_sim.coupling import advance, aero_sample, kinematics_time_s
-from insect_sim.disturbance_requests import DisturbanceLimits, apply_request, parse_request
-from insect_sim.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph
-from insect_sim.nodes.sim_setup import build_setup
-from insect_sim.periodic_orbit import find_periodic_orbit
+from insect_sim.dynamics.coupling import advance, aero_sample, kinematics_time_s
+from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, apply_request, parse_request
+from insect_sim.graph.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph
+from insect_sim.graph.sim_setup import build_setup
+from insect_sim.dynamics.orbit import find_periodic_orbit
 
 SPW = 32
 

@@ -21,10 +21,10 @@ def test_each_insect_has_a_parameter_file_naming_it(insect):
 def test_file_parameters_are_declared_by_the_nodes(ros_context):
     from rclpy.parameter import Parameter
 
-    from insect_aero.nodes.aero_node import AeroNode
+    from insect_sim.nodes.aero_node import AeroNode
     from insect_sim.nodes.dynamics_node import DynamicsNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
-    from insect_stability.nodes.estimator_node import EstimatorNode
+    from insect_sim.nodes.estimator_node import EstimatorNode
 
     data = yaml.safe_load((CONFIG / "hoverfly.yaml").read_text())
     common = data["/**"]["ros__parameters"]

@@ -3,15 +3,10 @@
 <package format="3">
   <name>insect_aero</name>
   <version>0.1.0</version>
-  <description>Wing geometry, wing kinematics and quasi-steady blade-element aerodynamic loads of hovering insects (pure library), and the aero node.</description>
+  <description>Wing geometry, wing kinematics and quasi-steady blade-element aerodynamic loads of hovering insects (pure library: no ROS dependency).</description>
   <maintainer email="insect-hover@example.org">insect-hover team</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>insect_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 

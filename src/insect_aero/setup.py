@@ -1,8 +1,8 @@
 """Build script of the ament_python package insect_aero (see README.md, "Install").
 
 Installed by scripts/setup.sh as an editable package into the project's virtual environment;
-on a full ROS 2 install it builds with colcon, and setup.cfg sends the console scripts to
-lib/insect_aero/ where `ros2 run` looks for them.
+on a full ROS 2 install it builds with colcon. A pure library: no ROS dependency and no
+executables (its nodes live in insect_sim).
 """
 from setuptools import find_packages, setup
 
@@ -13,7 +13,7 @@ setup(
     version='0.1.0',
     description=(
         'Wing geometry, kinematics and quasi-steady blade-element loads of hovering '
-        'insects, and the aero node.'
+        'insects (pure library: numpy, scipy, PyYAML; no ROS import).'
     ),
     license='Apache-2.0',
     maintainer='insect-hover team',
@@ -27,9 +27,4 @@ setup(
     install_requires=['setuptools'],
     zip_safe=False,
     python_requires='>=3.10',
-    entry_points={
-        'console_scripts': [
-            'aero_node = insect_aero.nodes.aero_node:main',
-        ],
-    },
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>insect_sim</name>
   <version>0.1.0</version>
-  <description>Body-plus-wing dynamics of hovering insects on the ROS 2 bus: kinematics and dynamics nodes, launcher, MCAP recorder and player, and the insect-hover command.</description>
+  <description>Body-plus-wing dynamics of hovering insects on the ROS 2 bus: every node of the graph (kinematics, aero, dynamics, stability estimator), launcher, MCAP recorder and player, and the insect-hover command.</description>
   <maintainer email="insect-hover@example.org">insect-hover team</maintainer>
   <license>Apache-2.0</license>
 

@@ -13,8 +13,9 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     description=(
-        'Body-plus-wing dynamics of hovering insects on the ROS 2 bus: kinematics and '
-        'dynamics nodes, recorder, player and the insect-hover command.'
+        'Body-plus-wing dynamics of hovering insects on the ROS 2 bus: every node of the graph '
+        '(kinematics, aero, dynamics, estimator, recorder, player), the launcher and the '
+        'insect-hover command.'
     ),
     license='Apache-2.0',
     maintainer='insect-hover team',
@@ -32,8 +33,10 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'insect-hover = insect_sim.cli:main',
+            'insect-hover = insect_sim.cli.main:main',
             'kinematics_node = insect_sim.nodes.kinematics_node:main',
+            'aero_node = insect_sim.nodes.aero_node:main',
+            'estimator_node = insect_sim.nodes.estimator_node:main',
             'dynamics_node = insect_sim.nodes.dynamics_node:main',
             'recorder = insect_sim.nodes.recorder_node:main',
             'player = insect_sim.nodes.player_node:main',

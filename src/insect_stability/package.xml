@@ -3,17 +3,14 @@
 <package format="3">
   <name>insect_stability</name>
   <version>0.1.0</version>
-  <description>Trim, stability derivatives, system matrix, eigenmodes and system identification of hovering insects (pure library), and the stability estimator node.</description>
+  <description>Trim, stability derivatives, system matrix, eigenmodes and system identification of hovering insects (pure library: no ROS dependency).</description>
   <maintainer email="insect-hover@example.org">insect-hover team</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>insect_aero</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>insect_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

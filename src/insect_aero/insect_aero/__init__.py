@@ -1,5 +1,5 @@
 """insect_aero: insect parameters, wing planform, wing kinematics and quasi-steady
-blade-element aerodynamics of hovering insects (pure library, no ROS import).
+blade-element aerodynamics of hovering insects (pure library: numpy and PyYAML, no ROS import).
 
-The ROS adapter lives in :mod:`insect_aero.nodes` and is the only place that imports rclpy.
+Its ROS adapter, the aero node, is :mod:`insect_sim.nodes.aero_node` (docs/ARCHITECTURE.md).
 """

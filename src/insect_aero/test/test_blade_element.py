@@ -8,7 +8,7 @@ import pytest
 
 from insect_aero.blade_element import (BodyMotion, both_wing_loads, drag_coefficient,
                                        lift_coefficient, right_wing_loads, wing_model)
-from insect_aero.cycle_average import mean_coefficients, sample_times
+from insect_aero.cycle_means import mean_coefficients, sample_times
 from insect_aero.insects import load_insect
 from insect_aero.kinematics import WingAngles, kinematics_for, wing_angles
 from insect_aero.nondim import reference_scales

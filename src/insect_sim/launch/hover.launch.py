@@ -19,8 +19,8 @@ def generate_launch_description():
         DeclareLaunchArgument("insect", default_value="hoverfly",
                               description="hoverfly, dronefly, cranefly, hawkmoth or bumblebee"),
         Node(package="insect_sim", executable="kinematics_node", name="wing_kinematics", parameters=common),
-        Node(package="insect_aero", executable="aero_node", name="aero", parameters=common),
-        Node(package="insect_stability", executable="estimator_node", name="stability_estimator",
+        Node(package="insect_sim", executable="aero_node", name="aero", parameters=common),
+        Node(package="insect_sim", executable="estimator_node", name="stability_estimator",
              parameters=common),
         Node(package="insect_sim", executable="dynamics_node", name="dynamics", parameters=common),
     ])

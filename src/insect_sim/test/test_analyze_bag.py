@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from insect_sim import analyze_bag_cli
-from insect_sim.cli import main as cli_main
+from insect_sim.cli import analyze_bag as analyze_bag_cli
+from insect_sim.cli.main import main as cli_main
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"

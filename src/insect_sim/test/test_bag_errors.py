@@ -133,7 +133,7 @@ def test_recover_writes_nothing_from_a_corrupt_file(tmp_path):
     with pytest.raises(BagError, match='corrupt'):
         recover_bag(bad, out)
     assert not out.exists()
-    result = subprocess.run([sys.executable, '-m', 'insect_sim.cli', 'recover-bag', str(bad),
+    result = subprocess.run([sys.executable, '-m', 'insect_sim.cli.main', 'recover-bag', str(bad),
                              str(out)], env=ros_env(75), cwd=REPO, capture_output=True,
                             text=True, timeout=20)
     assert result.returncode == 2 and f'{bad}: corrupt MCAP file' in result.stderr

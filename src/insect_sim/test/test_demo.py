@@ -13,7 +13,7 @@ DOMAIN = 48
 
 def test_demo_end_to_end(tmp_path):
     out = tmp_path / "demo"
-    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--segment-wingbeats", "4",
+    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "demo", "--segment-wingbeats", "4",
                            "--out", str(out)], env=ros_env(DOMAIN), capture_output=True, text=True, timeout=170)
     assert proc.returncode == 0, proc.stderr[-3000:]
     for k in range(1, 5):
@@ -38,7 +38,7 @@ def test_demo_end_to_end(tmp_path):
 
 def test_demo_unknown_insect_is_refused(tmp_path):
     out = tmp_path / "demo"
-    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--insect", "no_such_insect",
+    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "demo", "--insect", "no_such_insect",
                            "--out", str(out)], env=ros_env(DOMAIN), capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "insect-hover demo: error:" in proc.stderr and "no_such_insect" in proc.stderr

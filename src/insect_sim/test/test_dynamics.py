@@ -8,12 +8,12 @@ import pytest
 from insect_aero.insects import load_insect
 from insect_aero.kinematics import wing_angles
 from insect_stability.trim import solve_trim
-from insect_sim.coupling import _rk4_held, advance, aero_sample, load_sample_time, run_coupled, run_coupled_batch
-from insect_sim.disturbances import DisturbanceError, apply_disturbance, parse_disturbance
-from insect_sim.dynamics import make_system, momenta
-from insect_sim.integrators import run_adaptive, run_rk4
-from insect_sim.periodic_orbit import find_periodic_orbit
-from insect_sim.responses import to_nd
+from insect_sim.dynamics.coupling import _rk4_held, advance, aero_sample, load_sample_time, run_coupled, run_coupled_batch
+from insect_sim.dynamics.disturbances import DisturbanceError, apply_disturbance, parse_disturbance
+from insect_sim.dynamics.body_wing import make_system, momenta
+from insect_sim.dynamics.integrators import run_adaptive, run_rk4
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.trajectory import to_nd
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +174,7 @@ def test_cached_phase_geometry_and_node_path_are_bit_identical(hoverfly):
     the in-process loads (aero_sample; aero_loads_batch on the table) equal what the aero node
     computes (right_wing_loads on the angles it receives, then both_wings) to the last bit."""
     from insect_aero.blade_element import BodyMotion, right_wing_loads, wing_geometry
-    from insect_sim.coupling import aero_loads_batch
+    from insect_sim.dynamics.coupling import aero_loads_batch
     ins, trim = hoverfly
     s = make_system(ins, trim.kinematics, 16)
     y = np.array([0.02 * s.scales.velocity_m_s, -0.01 * s.scales.velocity_m_s, 0.03 / s.scales.time_s, 0.0, 0, 0])
@@ -215,7 +215,7 @@ def test_huge_disturbance_diverges_without_nan(hawkmoth):
 
 def test_cli_simulate_and_identify(tmp_path, capsys):
     import json
-    from insect_sim.cli import main
+    from insect_sim.cli.main import main
     out = tmp_path / "run.csv"
     assert main(["simulate", "--insect", "hoverfly", "--disturb", "du=0.01", "--wingbeats", "3",
                  "--steps-per-wingbeat", "16", "--out", str(out), "--json"]) == 0

@@ -63,7 +63,7 @@ def test_simulator_identification_matches_floquet_hoverfly():
     """Both methods on +- disturbance responses of the coupled simulation reproduce the Floquet
     exponents of the shooting Jacobian (an independent linearisation) to 1 %."""
     from insect_aero.insects import load_insect
-    from insect_sim.rigid_body_test import rigid_body_test
+    from insect_sim.dynamics.rigid_body_check import rigid_body_test
     r = rigid_body_test(load_insect("hoverfly"), steps_per_wingbeat=32, wingbeats=40)
     cmp = r.comparison()
     ref = cmp["floquet-jacobian"]["eigenvalues_nd"]

@@ -8,7 +8,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from insect_sim.benchmarks_recorder import CLOCK_DT_NS, default_kind, payload_type
+from insect_sim.bench.recorder import CLOCK_DT_NS, default_kind, payload_type
 from insect_sim.recording.bag_io import BagError, open_bag, recover_bag
 from insect_sim.recording.qos import profiles_from_yaml
 from insect_sim.recording.testing import Children, ros_env
@@ -17,7 +17,7 @@ RECORDER = ('-m', 'insect_sim.nodes.recorder_node')
 
 
 def _publisher(children, count, topics, clock_every=0):
-    return children.start('-m', 'insect_sim.benchmarks_recorder', 'publish', '--count', count,
+    return children.start('-m', 'insect_sim.bench.recorder', 'publish', '--count', count,
                           '--topics', topics, '--kind', default_kind(),
                           '--clock-every', clock_every, '--timeout', 15)
 

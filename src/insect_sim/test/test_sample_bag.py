@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from insect_sim import analyze_bag_cli
+from insect_sim.cli import analyze_bag as analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
 from insect_sim.recording.testing import Children, ros_env
 
@@ -68,13 +68,13 @@ def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues():
     sub = _ReportSubscriber(DOMAIN)
     try:
         with Children(ros_env(DOMAIN)) as children:
-            estimator = children.start("-m", "insect_stability.nodes.estimator_node", "--ros-args",
+            estimator = children.start("-m", "insect_sim.nodes.estimator_node", "--ros-args",
                                        "-p", "insect:=hoverfly", "-p", "steps_per_wingbeat:=64")
             estimator.wait_for_line(r"estimator for hoverfly", timeout_s=30)
             count = getattr(sub.sub, "get_publisher_count", None)
             sub.spin_until(lambda: (count() if count else sub.node.count_publishers(
                 "/insect/stability/identified")) >= 1, 15, "the estimator's publisher to match")
-            player = children.start("-m", "insect_sim.cli", "play", SAMPLE, "--fast", "--topics", *INPUTS,
+            player = children.start("-m", "insect_sim.cli.main", "play", SAMPLE, "--fast", "--topics", *INPUTS,
                                     "--wait-for-subscribers", "1", "--wait-topics", *INPUTS[1:])
             sub.spin_until(lambda: player.popen.poll() is not None, 60, "the player to finish")
             assert player.wait() == 0, player.output()

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from insect_aero.blade_element import WingModel, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, mean_coefficients
+from insect_aero.cycle_means import DEFAULT_PHASES, mean_coefficients
 from insect_aero.insects import InsectParams
 from insect_aero.nondim import reference_scales
 

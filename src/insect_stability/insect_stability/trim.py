@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import root
 
 from insect_aero.blade_element import WingModel, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, mean_coefficients
+from insect_aero.cycle_means import DEFAULT_PHASES, mean_coefficients
 from insect_aero.insects import InsectParams
 from insect_aero.kinematics import WingKinematicsParams, kinematics_for
 from insect_aero.nondim import ReferenceScales, reference_scales

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from insect_aero.blade_element import wing_model
-from insect_aero.cycle_average import mean_coefficients
+from insect_aero.cycle_means import mean_coefficients
 from insect_aero.insects import load_insect
 from insect_aero.nondim import reference_scales
 from insect_stability.derivatives import compute_derivatives

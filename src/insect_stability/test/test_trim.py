@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from insect_aero.blade_element import wing_model
-from insect_aero.cycle_average import mean_coefficients
+from insect_aero.cycle_means import mean_coefficients
 from insect_aero.insects import BUILTIN_INSECTS, load_insect
 from insect_aero.nondim import reference_scales
 from insect_stability.trim import PAPER_TOLERANCES, TrimError, solve_trim

@@ -1,0 +1,1 @@
+"""The ROS 2 nodes of the hover graph: thin adapters from messages to the libraries."""

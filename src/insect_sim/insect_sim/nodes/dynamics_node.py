@@ -2,13 +2,13 @@
 
 Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the aero node's loads
 of step k; ``advance`` (the same function as the in-process coupled scheme,
-:func:`insect_sim.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
+:func:`insect_sim.dynamics.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
 kinematics and aero publishers, are there), stops after ``max_steps`` (if > 0), and reports a
 node that stops answering (no loads within ``step_timeout_s``) instead of waiting forever.
 
 Services: ``/insect/inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
-:mod:`insect_sim.disturbance_requests`; a rejected call changes nothing and says why) and
+:mod:`insect_sim.dynamics.disturbance_requests`; a rejected call changes nothing and says why) and
 ``/insect/reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step).
 Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and TF
 (insect_msgs/TFMessage on /tf), every ``standard_topics_every_n_steps`` steps (the aero node
@@ -34,18 +34,18 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
+from insect_sim.graph.contract import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
                                      TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_KINEMATICS,
                                      TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH)
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
-from ..coupling import AeroSample, advance
-from ..disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
+from insect_sim.dynamics.coupling import AeroSample, advance
+from insect_sim.dynamics.disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
                                     apply_request, parse_request)
-from ..periodic_orbit import find_periodic_orbit
-from ..responses import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
-from .sim_setup import declare_simulation_parameters, stamp_from_seconds
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
+from insect_sim.graph.sim_setup import declare_simulation_parameters, stamp_from_seconds
 
 EXIT_DONE = 0
 EXIT_STALLED = 3

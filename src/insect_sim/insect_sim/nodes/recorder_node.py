@@ -29,7 +29,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from insect_aero.nodes.graph import StopFlag
+from insect_sim.graph.contract import StopFlag
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 

@@ -1,0 +1,56 @@
+"""Wingbeat-cycle averages of the wing-pair loads, non-dimensional as in the paper.
+
+X+ = X / (0.5 rho U^2 S_t), Z+ likewise, M+ = M / (0.5 rho U^2 S_t c) (paper §2.3), body axes
+(x forward, z down). The vertical-force coefficient is C_L = -Z+ and the horizontal one C_H = X+
+(paper §2.5; at equilibrium the body axes are the horizontal/vertical axes). The average is the
+mean over ``n_phase`` equally spaced phases of one wingbeat (the rectangle rule, which is the
+trapezoid rule for a periodic function); its convergence is tested.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from insect_aero.blade_element import BodyMotion, WingModel, both_wing_loads
+from insect_aero.kinematics import WingKinematicsParams, wing_angles
+from insect_aero.nondim import ReferenceScales
+from insect_aero.wing_frames import wing_frames
+
+DEFAULT_PHASES = 120
+
+
+@dataclass(frozen=True)
+class MeanCoefficients:
+    x_nd: float   # X+
+    z_nd: float   # Z+
+    m_nd: float   # M+
+
+    @property
+    def lift(self) -> float:
+        """C_L, vertical force (up) coefficient."""
+        return -self.z_nd
+
+    @property
+    def horizontal(self) -> float:
+        """C_H, horizontal force (forward) coefficient."""
+        return self.x_nd
+
+
+def sample_times(kin: WingKinematicsParams, n_phase: int = DEFAULT_PHASES) -> np.ndarray:
+    return (np.arange(n_phase) + 0.5) / n_phase * kin.period_s
+
+
+def mean_coefficients(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
+                      u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
+                      n_phase: int = DEFAULT_PHASES) -> MeanCoefficients:
+    """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q)."""
+    angles = wing_angles(kin, sample_times(kin, n_phase))
+    frames = wing_frames(angles, kin.stroke_plane_angle_rad)
+    body = BodyMotion(u_m_s=u_nd * scales.velocity_m_s, w_m_s=w_nd * scales.velocity_m_s,
+                      q_rad_s=q_nd / scales.time_s)
+    total = both_wing_loads(model, angles, body, frames).total
+    f = total.force_n.mean(axis=0)
+    m = total.moment_nm.mean(axis=0)
+    return MeanCoefficients(f[0] / scales.force_n, f[2] / scales.force_n, m[1] / scales.moment_nm)

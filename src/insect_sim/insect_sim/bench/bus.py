@@ -1,0 +1,78 @@
+"""`insect-hover bench bus`: lock-step steps per wall-second of the node graph on the bus, side by
+side with the in-process coupled scheme at the same step count, and the real-time factor
+(simulated seconds per wall second), for the hoverfly and the hawkmoth.
+
+The bus figure is timed between the first and the last ``/clock`` message seen by a monitor
+node in this process (so node start-up, trim and periodic-orbit solving are not counted).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from insect_sim.bench.clock_watch import ClockWatch, with_extra_clock_subscriber
+
+
+def bus_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> tuple[float, float]:
+    """(steps per wall second, wall seconds) of a lock-step bus run (kinematics, aero, dynamics)."""
+    from insect_sim.graph.launcher import Launcher, hover_graph
+    steps = wingbeats * steps_per_wingbeat
+    watch = ClockWatch().start()
+    specs = with_extra_clock_subscriber(hover_graph(insect, steps_per_wingbeat, steps, [], estimator=False))
+    try:
+        result = Launcher(specs, echo=lambda line: None).run(timeout_s=600)
+    finally:
+        watch.stop()
+    if result.exit_code != 0 or watch.count < 2:
+        raise RuntimeError(f"bus run failed: {result.message}")
+    return (watch.count - 1) / watch.seconds, watch.seconds
+
+
+def in_process_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> float:
+    from insect_aero.insects import load_insect
+    from insect_stability.trim import solve_trim
+
+    from insect_sim.dynamics.coupling import run_coupled
+    from insect_sim.dynamics.body_wing import make_system
+    from insect_sim.dynamics.orbit import find_periodic_orbit
+    ins = load_insect(insect)
+    system = make_system(ins, solve_trim(ins).kinematics, steps_per_wingbeat)
+    y0 = find_periodic_orbit(system, scheme="coupled").samples[0]
+    started = time.perf_counter()
+    run_coupled(system, y0, steps=wingbeats * steps_per_wingbeat)
+    return wingbeats * steps_per_wingbeat / (time.perf_counter() - started)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insects", nargs="+", default=["hoverfly", "hawkmoth"])
+    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--wingbeats", type=int, default=40)
+
+
+def bench_bus(args: argparse.Namespace) -> int:
+    spw, wb = args.steps_per_wingbeat, args.wingbeats
+    print(f"bus benchmark: {wb} wingbeats at {spw} steps/wingbeat; kinematics, aero and dynamics "
+          "nodes in separate processes (Fast DDS, localhost)")
+    print(f"{'insect':>10} {'bus steps/s':>12} {'in-process steps/s':>19} {'bus/in-process':>15} "
+          f"{'real-time factor (bus)':>23}")
+    from insect_aero.insects import load_insect
+    for insect in args.insects:
+        bus, _wall = bus_steps_per_s(insect, spw, wb)
+        local = in_process_steps_per_s(insect, spw, wb)
+        n_hz = load_insect(insect).wingbeat_frequency_hz
+        rtf = bus / (spw * n_hz)              # simulated seconds per wall second
+        print(f"{insect:>10} {bus:12.0f} {local:19.0f} {bus / local:15.2f} {rtf:23.4f}", flush=True)
+    print("aim: at least 2000 lock-step steps/s on the bus")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m insect_sim.bench.bus", description=__doc__)
+    add_arguments(parser)
+    return bench_bus(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

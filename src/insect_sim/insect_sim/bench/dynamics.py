@@ -1,0 +1,143 @@
+"""`insect-hover bench dynamics`: wingbeats simulated per wall-second at 64 steps per wingbeat.
+
+* coupled (in-process node functions): wing_angles -> aero_sample -> advance per step (what the
+  node graph computes: the loads' geometry stage from the angles every step);
+* coupled, table loop: the same scheme with the phase table (inertial terms and the loads'
+  geometry stage cached per half-step phase; run_coupled_batch, B=1);
+* coupled, BATCHED: B independent trajectories advanced together (aggregate wingbeats/s);
+* monolithic RK4: loads in the right-hand side (4 load evaluations per step);
+* plain loop: a per-step Python loop over the same physics with nothing precomputed (kinematics,
+  frames, wing inertia and loads recomputed with numpy every stage), the baseline of the ratios.
+Plus the cost of one blade-element call for one sample (32 strips): right_wing_loads (frames,
+geometry and loads stages), wing_frames, the geometry stage with the frames given, the loads stage
+from a cached geometry, and one held-load RK4 step.  One core, wall time (best of repeats); printed, and as JSON with --json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+
+def _plain_loop(system, y0, steps):
+    """The baseline: the coupled scheme written naively (everything recomputed each stage)."""
+    from insect_sim.dynamics.body_wing import accelerations
+    from insect_sim.dynamics.coupling import load_sample_time
+    from insect_aero.blade_element import BodyMotion, both_wing_loads
+    from insect_aero.kinematics import wing_angles
+    from insect_aero.wing_frames import wing_frames
+    y = np.array(y0, float)
+    dt = system.dt_s
+
+    def f(t, y, fx, fz, my):
+        terms = system.terms_direct(np.array([t])).row(0)
+        c, s = np.cos(y[3]), np.sin(y[3])
+        ud, wd, qd = accelerations(terms, system.mass_total_kg, system.gravity_m_s2, y[0], y[1], y[2],
+                                   c, s, fx, fz, my)
+        return np.array([ud, wd, qd, y[2], y[0] * c + y[1] * s, -y[0] * s + y[1] * c])
+    for k in range(steps):
+        t = k * dt
+        a = wing_angles(system.kinematics, np.array([load_sample_time(t, dt)]))
+        tot = both_wing_loads(system.model, a, BodyMotion(y[0:1], y[1:2], y[2:3]),
+                              wing_frames(a, system.kinematics.stroke_plane_angle_rad)).total
+        fx, fz, my = tot.force_n[0, 0], tot.force_n[0, 2], tot.moment_nm[0, 1]
+        k1 = f(t, y, fx, fz, my)
+        k2 = f(t + dt / 2, y + dt / 2 * k1, fx, fz, my)
+        k3 = f(t + dt / 2, y + dt / 2 * k2, fx, fz, my)
+        k4 = f(t + dt, y + dt * k3, fx, fz, my)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
+def _per_call_us(system, y0, number: int = 300, repeat: int = 5) -> dict[str, float]:
+    import timeit
+    from insect_aero.blade_element import (BodyMotion, body_motion_components, right_wing_load_array,
+                                           right_wing_loads, wing_geometry)
+    from insect_aero.kinematics import wing_angles
+    from insect_sim.dynamics.coupling import _rk4_held
+    from insect_aero.wing_frames import wing_frames
+    angles = wing_angles(system.kinematics, 0.37 * system.period_s)
+    beta = system.model.stroke_plane_angle_rad
+    frames = wing_frames(angles, beta)
+    body = BodyMotion(y0[0:1], y0[1:2], y0[2:3])
+    geom = system.aero_geometry(3)
+    motion = body_motion_components(body)
+    yt = tuple(float(v) for v in y0)
+    cases = {
+        "right_wing_loads (frames + geometry + loads)": lambda: right_wing_loads(system.model, angles, body),
+        "wing_frames (insect_aero.wing_frames)": lambda: wing_frames(angles, beta),
+        "geometry stage (frames given)": lambda: wing_geometry(system.model, angles, frames),
+        "loads stage (cached geometry)": lambda: right_wing_load_array(system.model, geom, motion),
+        "held-load RK4 step (inertia + gravity)": lambda: _rk4_held(system, yt, 0.0, system.dt_s, 1e-5, -1e-4, 1e-9),
+    }
+    return {name: min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+            for name, fn in cases.items()}
+
+
+def bench_dynamics(args: argparse.Namespace) -> int:
+    from insect_aero.insects import load_insect
+    from insect_stability.trim import solve_trim
+    from insect_sim.dynamics.coupling import run_coupled, run_coupled_batch
+    from insect_sim.dynamics.body_wing import make_system
+    from insect_sim.dynamics.integrators import run_rk4
+    insect = load_insect(getattr(args, "insect", None) or "hoverfly")
+    wb = float(getattr(args, "wingbeats", None) or 10.0)
+    batch = int(getattr(args, "batch", None) or 64)
+    trim = solve_trim(insect).require()
+    system = make_system(insect, trim.kinematics, 64)
+    y0 = np.zeros(6)
+    y0[0] = 0.001 * system.scales.velocity_m_s
+    steps = int(wb * 64)
+
+    def timed(label, fn, wingbeats_done):
+        print(f"bench dynamics: {label} ...", file=sys.stderr)
+        t0 = time.perf_counter()
+        fn()
+        el = time.perf_counter() - t0
+        return {"label": label, "wingbeats": wingbeats_done, "seconds": el, "wingbeats_per_s": wingbeats_done / el}
+
+    rows = [
+        timed("plain per-step loop (baseline)", lambda: _plain_loop(system, y0, steps), wb),
+        timed("coupled, node functions", lambda: run_coupled(system, y0, steps=steps), wb),
+        timed("coupled, table loop (B=1)", lambda: run_coupled_batch(system, y0[None], steps=steps), wb),
+        timed(f"coupled, BATCHED B={batch} (aggregate)",
+              lambda: run_coupled_batch(system, np.repeat(y0[None], batch, 0), steps=steps), wb * batch),
+        timed("monolithic RK4 (B=1)", lambda: run_rk4(system, y0, steps=steps), wb),
+    ]
+    calls = _per_call_us(system, y0)
+    base = rows[0]["wingbeats_per_s"]
+    for r in rows:
+        r["ratio_to_plain"] = r["wingbeats_per_s"] / base
+    if getattr(args, "json", False):
+        json.dump({"insect": insect.name, "steps_per_wingbeat": 64, "rows": rows, "per_call_us": calls},
+                  sys.stdout, indent=2)
+        print()
+    else:
+        print(f"{insect.name}, 64 steps/wingbeat, {wb:g} wingbeats per measurement, one core")
+        print(f"{'scheme':<40}{'wingbeats/s':>12}{'x plain':>9}")
+        for r in rows:
+            print(f"{r['label']:<40}{r['wingbeats_per_s']:>12.1f}{r['ratio_to_plain']:>9.2f}")
+        print("per call, one sample (us):")
+        for name, us in calls.items():
+            print(f"  {name:<46}{us:>8.1f}")
+    return 0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insect", default="hoverfly")
+    parser.add_argument("--wingbeats", type=float, default=10.0)
+    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--json", action="store_true")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python3 -m insect_sim.bench.dynamics", description=__doc__)
+    add_arguments(p)
+    return bench_dynamics(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""The insect-hover command: main.py and one module per subcommand."""

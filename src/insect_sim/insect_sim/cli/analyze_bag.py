@@ -1,0 +1,228 @@
+"""`insect-hover analyze-bag`: offline analysis of a recorded run, without a bus.
+
+    insect-hover analyze-bag RUN.mcap [--json] [--out DIR] [--insect NAME|PATH.yaml]
+                             [--steps-per-wingbeat N] [--state-topic T] [--events-topic T]
+                             [--identified-topic T] [--derivatives-topic T] [--recover]
+
+Reads the bag (validated completely first: :func:`insect_sim.recording.bag_io.open_bag`),
+decodes the body states, disturbance events and stability reports (``mcap_ros2``'s decoder on the
+bag's own ``ros2msg`` schemas: no rclpy, no bus), and hands them to
+:func:`insect_stability.offline.bag_analysis.analyse_bag`: the estimator's code replayed on the bag (both
+methods), the disturbance responses with the linear-model predictions, the eigenmodes, and
+whether the offline estimate equals the live one recorded in the bag.
+
+The insect comes from the bag (``StabilityReport.insect`` on the derivatives/identified topics)
+unless ``--insect`` overrides it; the steps per wingbeat from the body states' wingbeat index.
+
+Output: tables on stdout (``--json``: one JSON object instead); with ``--out DIR``:
+``DIR/bag_analysis.json``, ``DIR/responses_segment_K.png``, ``DIR/eigenvalues.png``,
+``DIR/mode_shapes.png``. Exit codes: 0 done; 1 the analysis failed (e.g. too little data);
+2 bad input (missing, corrupt, truncated or non-ROS bag; an unknown topic: the error lists the
+bag's topics; an unknown insect) -- then nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+PROG = "insect-hover analyze-bag"
+
+STATE_TOPIC = "/insect/body_state"
+EVENTS_TOPIC = "/insect/disturbance_events"
+IDENTIFIED_TOPIC = "/insect/stability/identified"
+DERIVATIVES_TOPIC = "/insect/stability/derivatives"
+
+TYPES = {
+    "state": "insect_msgs/msg/BodyState",
+    "events": "insect_msgs/msg/DisturbanceEvent",
+    "identified": "insect_msgs/msg/StabilityReport",
+    "derivatives": "insect_msgs/msg/StabilityReport",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", metavar="RUN.mcap", help="an MCAP file recorded from the node graph")
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
+    parser.add_argument("--out", metavar="DIR",
+                        help="write bag_analysis.json and the PNG plots into DIR (created)")
+    parser.add_argument("--insect", default=None,
+                        help="override the insect named in the bag (built-in name or YAML file)")
+    parser.add_argument("--steps-per-wingbeat", type=int, default=None,
+                        help="override the steps per wingbeat inferred from the body states")
+    parser.add_argument("--state-topic", default=STATE_TOPIC, help=f"(default {STATE_TOPIC})")
+    parser.add_argument("--events-topic", default=EVENTS_TOPIC, help=f"(default {EVENTS_TOPIC})")
+    parser.add_argument("--identified-topic", default=IDENTIFIED_TOPIC, help=f"(default {IDENTIFIED_TOPIC})")
+    parser.add_argument("--derivatives-topic", default=DERIVATIVES_TOPIC, help=f"(default {DERIVATIVES_TOPIC})")
+    parser.add_argument("--recover", action="store_true",
+                        help="read the complete chunks of an unfinalised (truncated) bag")
+    parser.add_argument("--no-plots", action="store_true", help="with --out: write the JSON only")
+
+
+# ------------------------------------------------------------------------------ reading
+
+def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, identified_topic=IDENTIFIED_TOPIC,
+                 derivatives_topic=DERIVATIVES_TOPIC, allow_unfinalised: bool = False):
+    """Open and validate the bag, decode its four streams; :class:`BagStreams`.
+
+    Raises :class:`insect_sim.recording.bag_io.BagError` for a bad file, a missing required
+    topic (the message lists the bag's topics) or a topic of the wrong type."""
+    import numpy as np
+    from mcap_ros2._dynamic import generate_dynamic
+
+    from insect_stability.offline.bag_analysis import BagStreams, EventRecord, ReportRecord, StateStream
+
+    from insect_sim.recording.bag_io import BagError, open_bag
+
+    bag = open_bag(path, allow_unfinalised=allow_unfinalised)
+    bag.check_topics([state_topic, events_topic])
+    wanted = {"state": state_topic, "events": events_topic}
+    for role, topic in (("identified", identified_topic), ("derivatives", derivatives_topic)):
+        if topic in bag.topics:
+            wanted[role] = topic
+        elif topic not in (IDENTIFIED_TOPIC, DERIVATIVES_TOPIC):   # named explicitly: must exist
+            bag.check_topics([topic])
+    decoders, role_of = {}, {}
+    for role, topic in wanted.items():
+        info = bag.topics[topic]
+        if info.type_name != TYPES[role]:
+            raise BagError(f"{bag.path}: topic {topic} has type {info.type_name}, expected {TYPES[role]}")
+        try:
+            decoders[topic] = generate_dynamic(info.type_name, info.definition)[info.type_name]
+        except Exception as exc:  # noqa: BLE001 - any schema parse failure is a bad bag
+            raise BagError(f"{bag.path}: cannot parse the schema of {topic} ({info.type_name}): {exc}") from exc
+        role_of[topic] = role
+    cols = {k: [] for k in ("order", "stamp", "step", "wb", "phase", "x", "t", "status", "dx")}
+    events, identified, derivatives = [], [], []
+    for order, message in enumerate(bag.messages()):
+        role = role_of.get(message.topic)
+        if role is None:
+            continue
+        try:
+            msg = decoders[message.topic](message.data)
+        except Exception as exc:  # noqa: BLE001
+            raise BagError(f"{bag.path}: message {order} on {message.topic} does not decode as "
+                           f"{TYPES[role]}: {exc}") from exc
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        if role == "state":
+            cols["order"].append(order)
+            cols["stamp"].append(stamp)
+            cols["step"].append(int(msg.step_index))
+            cols["wb"].append(int(msg.wingbeat_index))
+            cols["phase"].append(float(msg.phase))
+            cols["x"].append((msg.u_nd, msg.w_nd, msg.q_nd, msg.theta_rad))
+            cols["t"].append(float(msg.time_nd))
+            cols["status"].append(str(msg.status))
+            if hasattr(msg, "dtheta_rad"):      # newer BodyState: the deviation from the orbit
+                cols["dx"].append((msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+        elif role == "events":
+            events.append(EventRecord(order, stamp, int(msg.event_id), int(msg.effective_step), float(msg.du_nd),
+                                      float(msg.dw_nd), float(msg.dq_nd), float(msg.dtheta_rad), str(msg.description)))
+        else:
+            rec = ReportRecord(order, stamp, str(msg.insect), int(msg.source), str(msg.method),
+                               np.array(msg.a_matrix_nd, dtype=float).reshape(4, 4),
+                               tuple(complex(m.real_uc, m.imag_uc) for m in msg.modes),
+                               tuple(str(m.kind) for m in msg.modes), float(msg.fit_quality), bool(msg.converged),
+                               int(msg.n_samples))
+            (identified if role == "identified" else derivatives).append(rec)
+    states = StateStream(np.array(cols["order"], dtype=np.int64), np.array(cols["stamp"], dtype=np.int64),
+                         np.array(cols["step"], dtype=np.int64), np.array(cols["wb"], dtype=np.int64),
+                         np.array(cols["phase"], dtype=float), np.array(cols["x"], dtype=float).reshape(-1, 4),
+                         np.array(cols["t"], dtype=float), tuple(cols["status"]),
+                         np.array(cols["dx"], dtype=float).reshape(-1, 4)
+                         if cols["dx"] and len(cols["dx"]) == len(cols["step"]) else None)
+    topics = {t: {"type": i.type_name, "messages": i.message_count} for t, i in sorted(bag.topics.items())}
+    return BagStreams(str(path), states, tuple(events), tuple(identified), tuple(derivatives), topics), bag
+
+
+def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=False, **topics):
+    """(BagAnalysis, note) for a bag file; raises BagError / InsectParameterError / BagAnalysisError."""
+    from insect_aero.insects import InsectParameterError, load_insect
+    from insect_stability.offline.bag_analysis import analyse_bag
+
+    streams, bag = read_streams(path, allow_unfinalised=allow_unfinalised, **topics)
+    if insect is not None:
+        params, source = load_insect(insect), "--insect"
+    else:
+        name = streams.insect_name
+        if not name:
+            raise InsectParameterError(f"{path}: the bag names no insect (no StabilityReport on "
+                                       f"{DERIVATIVES_TOPIC} or {IDENTIFIED_TOPIC}): give --insect")
+        try:
+            params = load_insect(name)
+        except InsectParameterError as exc:
+            raise InsectParameterError(f"{path}: the bag's insect {name!r} is not a built-in one ({exc}); "
+                                       "give --insect PATH.yaml") from exc
+        source = "bag"
+    return analyse_bag(streams, params, insect_source=source, steps_per_wingbeat=steps_per_wingbeat), bag.note
+
+
+def write_outputs(result, out_dir, plots: bool = True) -> dict:
+    """Write bag_analysis.json and the PNGs into out_dir; {name: path}."""
+    from insect_stability.offline import bag_analysis
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    doc = bag_analysis.to_json_dict(result)
+    if plots:
+        from insect_stability.reporting import plots as plotting
+        files.update(plotting.write_all(result, out))
+        doc["figures"] = {k: Path(v).name for k, v in files.items()}
+    path = out / "bag_analysis.json"
+    path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    files["json"] = path
+    return files
+
+
+def run(args: argparse.Namespace) -> int:
+    from insect_aero.insects import InsectParameterError
+    from insect_stability.offline import bag_analysis
+
+    from insect_sim.recording.bag_io import BagError
+
+    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
+        print(f"{PROG}: error: --out {args.out}: exists and is not a directory", file=sys.stderr)
+        return 2
+    if args.steps_per_wingbeat is not None and args.steps_per_wingbeat < 2:
+        print(f"{PROG}: error: --steps-per-wingbeat must be at least 2", file=sys.stderr)
+        return 2
+    topics = dict(state_topic=args.state_topic, events_topic=args.events_topic,
+                  identified_topic=args.identified_topic, derivatives_topic=args.derivatives_topic)
+    try:
+        result, note = analyse_path(args.bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat,
+                                    allow_unfinalised=args.recover, **topics)
+    except (BagError, InsectParameterError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except bag_analysis.BagAnalysisError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
+    if note:
+        print(f"{PROG}: {note}", file=sys.stderr)
+    files = {}
+    if args.out:
+        files = write_outputs(result, args.out, plots=not args.no_plots)
+    if args.json:
+        doc = bag_analysis.to_json_dict(result)
+        if files:
+            doc["files"] = {k: str(v) for k, v in files.items()}
+        print(json.dumps(doc, indent=1, allow_nan=False))
+    else:
+        print(bag_analysis.render_text(result))
+        for name, path in files.items():
+            print(f"wrote {path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

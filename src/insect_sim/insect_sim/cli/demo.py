@@ -1,0 +1,181 @@
+"""`insect-hover demo`: the main job, end to end, on one insect (default: the hoverfly).
+
+    insect-hover demo [--insect NAME|PATH.yaml] [--out DIR] [--segment-wingbeats N]
+
+1. analysis against the paper: trim, derivatives, eigenmodes, approximate roots
+   (``insect-hover analyze``; tables on stdout, ``analysis.json`` / ``analysis.md``);
+2. a bus run: the node graph (kinematics, aero, dynamics, estimator, recorder) with the scripted
+   disturbances (a step in u, w, q, θ from the trim orbit), recorded to ``run.mcap``
+   (``insect-hover launch --record``); the estimator identifies A online;
+3. offline identification of the bag (``insect-hover analyze-bag``; ``bag_analysis/``: JSON and
+   PNG plots), with the check that it equals the live estimate;
+4. the report, ``report.md``: the tables against the paper, live vs offline vs derivative
+   eigenvalues, the plots.
+
+Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory).
+Progress goes to stderr. Exit codes: 0 done; 1 a stage failed (the message says which);
+2 bad input (unknown insect, bad option).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+PROG = "insect-hover demo"
+#: 10 wingbeats per segment: the unstable oscillatory mode doubles in ~12 wingbeats, so longer
+#: segments leave the linear range (measured on the hoverfly: with 40, the slow subsidence is
+#: identified as a divergence, +0.005 U/c; with 10, -0.0061 against -0.0058 from the derivatives).
+DEFAULT_SEGMENT_WINGBEATS = 10
+STAGES = 4
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insect", default="hoverfly",
+                        help="hoverfly (default), dronefly, cranefly, hawkmoth, bumblebee or a YAML file")
+    parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default out/<insect>/)")
+    parser.add_argument("--segment-wingbeats", type=int, default=DEFAULT_SEGMENT_WINGBEATS,
+                        help="wingbeats per disturbance segment of the bus run (4 segments; default "
+                             f"{DEFAULT_SEGMENT_WINGBEATS})")
+    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--timeout", type=float, default=600.0, help="give up on the bus run after this many seconds")
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def _stage(k: int, text: str) -> None:
+    _say(f"[demo {k}/{STAGES}] {text}")
+
+
+def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
+    cmd = [sys.executable, "-m", "insect_sim.cli.main", "launch", "--insect", args.insect,
+           "--steps-per-wingbeat", str(args.steps_per_wingbeat), "--segment-wingbeats", str(args.segment_wingbeats),
+           "--record", str(bag), "--overwrite", "--json", "--quiet", "--timeout", str(args.timeout)]
+    started = time.monotonic()
+    proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, bufsize=1)
+    try:
+        for line in proc.stderr:                      # the launcher's progress lines
+            line = line.rstrip("\n")
+            if line:
+                _say(f"    {line}")
+        out = proc.stdout.read()
+        code = proc.wait()
+    except KeyboardInterrupt:
+        proc.send_signal(2)
+        proc.wait(timeout=30)
+        raise
+    summary = {}
+    try:
+        summary = json.loads(out) if out.strip() else {}
+    except json.JSONDecodeError:
+        pass
+    return code, summary, time.monotonic() - started
+
+
+def run(args: argparse.Namespace) -> int:
+    from insect_aero.insects import InsectParameterError, load_insect
+
+    try:
+        insect = load_insect(args.insect)
+    except InsectParameterError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    if args.segment_wingbeats < 3:
+        print(f"{PROG}: error: --segment-wingbeats must be at least 3", file=sys.stderr)
+        return 2
+    label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
+    out = Path(args.out) if args.out else Path("out") / label
+    if out.exists() and not out.is_dir():
+        print(f"{PROG}: error: {out}: exists and is not a directory", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.monotonic()
+    timings = {}
+
+    # 1. analysis against the paper
+    from insect_stability.analysis import analyse_insect
+    from insect_sim.cli.analyze import render_all
+    _stage(1, f"analysis of the {insect.name}: trim, derivatives, eigenmodes vs Sun, Wang & Xiong (2007)")
+    t0 = time.monotonic()
+    from insect_aero.insects import BUILTIN_INSECTS
+    hover = analyse_insect(insect, paper_name=args.insect if args.insect in BUILTIN_INSECTS else None)
+    tables_text = render_all([hover])
+    tables_md = render_all([hover], markdown=True)
+    print(tables_text, flush=True)
+    (out / "analysis.json").write_text(json.dumps(hover.to_json_dict(), indent=1, allow_nan=False) + "\n")
+    (out / "analysis.md").write_text(tables_md)
+    timings["analysis"] = time.monotonic() - t0
+    if not hover.ok:
+        print(f"{PROG}: error: the trim failed for {insect.name}: {hover.error}", file=sys.stderr)
+        return 1
+
+    # 2. the bus run, recorded
+    bag = out / "run.mcap"
+    wingbeats = 1 + 4 * args.segment_wingbeats
+    _stage(2, f"bus run: node graph + recorder, {wingbeats} wingbeats with 4 scripted disturbances -> {bag}")
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env["PYTHONUNBUFFERED"] = "1"
+    code, summary, timings["bus run"] = _launch(args, bag, env)
+    if code != 0 or not bag.exists():
+        print(f"{PROG}: error: the bus run failed (exit {code}): {summary.get('message', 'see the output above')}",
+              file=sys.stderr)
+        return 1
+    ident = summary.get("identified") or {}
+    if ident:
+        lam = ", ".join(f"{re:+.5f}{im:+.5f}i" for re, im in ident.get("eigenvalues_Uc", []))
+        _say(f"    live estimate ({ident.get('method')}): {lam}; fit quality {ident.get('fit_quality', 0):.6f}")
+
+    # 3. offline identification
+    from insect_sim.cli.analyze_bag import analyse_path, write_outputs
+    from insect_stability.offline.bag_analysis import live_summary, render_text
+    _stage(3, f"offline analysis of {bag} (the estimator's code on the bag; both methods; plots)")
+    t0 = time.monotonic()
+    try:
+        result, note = analyse_path(bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat)
+    except ValueError as exc:   # BagError, BagAnalysisError, InsectParameterError
+        print(f"{PROG}: error: offline analysis of {bag} failed: {exc}", file=sys.stderr)
+        return 1
+    files = write_outputs(result, out / "bag_analysis")
+    print(render_text(result), flush=True)
+    timings["offline analysis"] = time.monotonic() - t0
+
+    # 4. the report
+    from insect_stability.reporting.report import write_report
+    _stage(4, "report")
+    timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
+    run_info = {
+        "insect": f"{insect.name} ({args.insect})",
+        "commands": f"`insect-hover analyze --insect {args.insect}`; `insect-hover launch --insect {args.insect} "
+                    f"--segment-wingbeats {args.segment_wingbeats} --record {bag.name}`; "
+                    f"`insect-hover analyze-bag {bag.name} --out bag_analysis`",
+        "bag": f"`{bag.name}`, {bag.stat().st_size / 1e6:.2f} MB, "
+               f"{sum(t['messages'] for t in result.topics.values())} messages on {len(result.topics)} topics",
+        "wall time": timings_text + f" (total {time.monotonic() - t_start:.1f} s before the report)",
+    }
+    report = write_report(out / "report.md", result, {k: v for k, v in files.items() if k != "json"}, hover,
+                          tables_md, run_info)
+    total = time.monotonic() - t_start
+    _say(f"[demo] {live_summary(result)}")
+    _say(f"[demo] done in {total:.1f} s ({timings_text})")
+    print(f"report: {report}", flush=True)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""`insect-hover identify`: identification of A from disturbance responses of the wingbeat-
+resolved dynamics, for each insect, by the stroboscopic map and by equation error on cycle-
+averaged states, against A from the derivatives (the direct test of the rigid-body assumption)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insect", action="append", help="insect (repeatable; default: all five built-in)")
+    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--scheme", choices=("coupled", "rk4"), default="coupled")
+    parser.add_argument("--wingbeats", type=float, default=None,
+                        help="length of each response (default: chosen per insect, 10-60)")
+    parser.add_argument("--json", action="store_true", help="JSON on stdout")
+
+
+def _ev(ev) -> list:
+    return [[float(np.real(v)), float(np.imag(v))] for v in ev]
+
+
+def insect_report(test) -> dict:
+    sc = test.scales
+    to_n = 1.0 / (sc.time_s * sc.wingbeat_frequency_hz)
+    from insect_stability.identification import sort_eigenvalues
+    ev_der = sort_eigenvalues(test.eig_derivatives_nd)
+    cmp = test.comparison()
+    out = {"insect": test.insect, "wingbeat_frequency_hz": test.wingbeat_frequency_hz,
+           "wingbeats_per_response": test.wingbeats, "response_status": test.statuses,
+           "orbit": {"residual_nd": test.orbit.residual_nd, "mean_nd": test.orbit.mean_nd.tolist(),
+                     "drift_nd": test.orbit.drift_nd.tolist(), "amplitudes_nd": test.orbit.amplitudes_nd},
+           "derivatives": {"A_nd": test.a_derivatives_nd.tolist(), "eigenvalues_nd": _ev(ev_der),
+                           "eigenvalues_n": _ev(ev_der * to_n)},
+           "methods": {}}
+    for name, res in test.identified.items():
+        d = res.as_dict()
+        d["eigenvalues_nd"] = _ev(cmp[name]["eigenvalues_nd"])
+        d["eigenvalues_n"] = _ev(cmp[name]["eigenvalues_n"])
+        d["relative_difference_to_derivatives"] = [float(v) for v in cmp[name]["relative_difference"]]
+        out["methods"][name] = d
+    fj = cmp["floquet-jacobian"]
+    out["methods"]["floquet-jacobian"] = {
+        "method": "floquet-jacobian (shooting monodromy, no fit)", "A_nd": test.orbit.a_floquet_nd.tolist(),
+        "eigenvalues_nd": _ev(fj["eigenvalues_nd"]), "eigenvalues_n": _ev(fj["eigenvalues_n"]),
+        "floquet_multipliers": _ev(test.orbit.floquet_multipliers),
+        "relative_difference_to_derivatives": [float(v) for v in fj["relative_difference"]]}
+    out["max_relative_difference"] = {k: float(v["max_relative_difference"]) for k, v in cmp.items()}
+    out["largest_eigenvalue_over_2pi_n"] = float(np.max(np.abs(ev_der * to_n)) / (2 * np.pi))
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from insect_sim.dynamics.rigid_body_check import rigid_body_test
+    names = args.insect or list(BUILTIN_INSECTS)
+    reports = []
+    for name in names:
+        try:
+            insect = load_insect(name)
+            print(f"identify: {insect.name} ...", file=sys.stderr)
+            test = rigid_body_test(insect, args.steps_per_wingbeat, args.scheme, wingbeats=args.wingbeats,
+                                   progress=True)
+        except (InsectParameterError, ValueError, RuntimeError) as error:
+            print(f"insect-hover identify: error: {name}: {error}", file=sys.stderr)
+            return 2
+        reports.append(insect_report(test))
+    if args.json:
+        json.dump({"insects": reports}, sys.stdout, indent=2)
+        print()
+        return 0
+    for r in reports:
+        print(f"{r['insect']} (n = {r['wingbeat_frequency_hz']:g} Hz): eigenvalues in units of n")
+        print(f"  {'derivatives':<18}" + "  ".join(f"{complex(*v):.4f}" for v in r["derivatives"]["eigenvalues_n"]))
+        for m, d in r["methods"].items():
+            fit = f"  (R2 min {min(d['fit_r2']):.4f})" if "fit_r2" in d else ""
+            print(f"  {m:<18}" + "  ".join(f"{complex(*v):.4f}" for v in d["eigenvalues_n"])
+                  + f"   max rel diff {max(d['relative_difference_to_derivatives']):.3f}{fit}")
+    return 0

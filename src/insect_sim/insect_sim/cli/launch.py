@@ -1,0 +1,200 @@
+"""`insect-hover launch`: start the hover node graph for an insect and run it.
+
+By default it runs the online-identification scenario: from the trim (periodic) orbit, a step
+disturbance in u, w, q and theta in turn (each segment back on the orbit), while the estimator
+identifies A and publishes the eigenmodes. The run ends when the dynamics node has done
+``--wingbeats``; SIGINT/SIGTERM stop every node cleanly; a node that dies is reported and the
+others are stopped. ``--single-process`` runs all nodes in this process on one executor.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+
+from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
+
+DEFAULT_SEGMENT_WINGBEATS = 40
+DEFAULT_AMPLITUDE_ND = 0.005
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insect", default="hoverfly",
+                        help="hoverfly, dronefly, cranefly, hawkmoth, bumblebee or a YAML file (default hoverfly)")
+    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--segment-wingbeats", type=int, default=DEFAULT_SEGMENT_WINGBEATS,
+                        help="wingbeats per identification segment (4 segments: u, w, q, theta)")
+    parser.add_argument("--amplitude", type=float, default=DEFAULT_AMPLITUDE_ND,
+                        help="size of each scripted step disturbance (U, U/c or rad)")
+    parser.add_argument("--wingbeats", type=int, default=None,
+                        help="total wingbeats to run (default: the four segments plus one)")
+    parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
+    parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
+    parser.add_argument("--single-process", action="store_true",
+                        help="all nodes in this process under one executor (no recorder)")
+    parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
+    parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    parser.add_argument("--timeout", type=float, default=None, help="give up after this many seconds")
+
+
+def _check(args) -> str | None:
+    from insect_aero.insects import InsectParameterError, load_insect
+    try:
+        load_insect(args.insect)
+    except InsectParameterError as exc:
+        return str(exc)
+    if args.steps_per_wingbeat < 8:
+        return "--steps-per-wingbeat must be at least 8"
+    if args.segment_wingbeats < 3:
+        return "--segment-wingbeats must be at least 3"
+    if not (math.isfinite(args.amplitude) and 0 < args.amplitude <= 0.05):
+        return "--amplitude must be in (0, 0.05] (the linear range)"
+    if args.record:
+        if args.single_process:
+            return "--record needs separate processes (drop --single-process)"
+        path = Path(args.record)
+        if path.exists() and not args.overwrite:
+            return f"{path}: file exists (use --overwrite to replace it)"
+        if not path.parent.exists():
+            return f"{path.parent}: no such directory"
+    return None
+
+
+def plan(args):
+    """(script, max_steps) of the run."""
+    spw = args.steps_per_wingbeat
+    script = [] if args.no_disturbances else identification_script(spw, args.segment_wingbeats, args.amplitude)
+    wingbeats = args.wingbeats if args.wingbeats is not None else 1 + 4 * args.segment_wingbeats
+    return script, wingbeats * spw
+
+
+class Progress:
+    """Follows /clock and the identified eigenmodes from this process (a small monitor node)."""
+
+    def __init__(self, steps_per_wingbeat: int, period_s: float, total_wingbeats: float, echo):
+        self.spw, self.period_s, self.total, self.echo = steps_per_wingbeat, period_s, total_wingbeats, echo
+        self.latest = None
+        self.sim_time_s = 0.0
+        self._thread = None
+        self._stop = threading.Event()
+        self._last_print = 0.0
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from rosgraph_msgs.msg import Clock
+
+        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
+        from insect_msgs.msg import StabilityReport
+        context = rclpy.Context()
+        rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        try:
+            node = rclpy.create_node("launcher_monitor", context=context)
+            node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+            node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
+            executor = EventsExecutor(context=context)
+            executor.add_node(node)
+            while not self._stop.is_set():
+                executor.spin_once(timeout_sec=0.1)
+            node.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=context)
+
+    def _on_clock(self, msg) -> None:
+        self.sim_time_s = msg.clock.sec + msg.clock.nanosec * 1e-9
+        now = time.monotonic()
+        if now - self._last_print > 2.0:
+            self._last_print = now
+            wb = self.sim_time_s / self.period_s
+            ident = ""
+            if self.latest is not None:
+                lam = ", ".join(f"{m.real_uc:+.4f}{m.imag_uc:+.4f}i" for m in self.latest.modes)
+                ident = f"; identified (U/c): {lam}{' [converged]' if self.latest.converged else ''}"
+            self.echo(f"[launch] wingbeat {wb:.0f}/{self.total:.0f}{ident}")
+
+    def _on_report(self, msg) -> None:
+        self.latest = msg
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+
+def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
+    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record}
+    if progress is not None and progress.latest is not None:
+        rep = progress.latest
+        out["identified"] = {"converged": bool(rep.converged), "fit_quality": rep.fit_quality,
+                             "n_samples": rep.n_samples, "method": rep.method,
+                             "eigenvalues_Uc": [[m.real_uc, m.imag_uc] for m in rep.modes],
+                             "modes": [m.kind for m in rep.modes]}
+    return out
+
+
+def run_single_process(args, script, max_steps) -> int:
+    from rclpy.parameter import Parameter
+
+    from insect_sim.nodes.aero_node import AeroNode
+    from insect_sim.graph.contract import run_nodes
+    from insect_sim.nodes.estimator_node import EstimatorNode
+
+    from insect_sim.nodes.dynamics_node import DynamicsNode
+    from insect_sim.nodes.kinematics_node import KinematicsNode
+
+    sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat)]
+
+    def make():
+        nodes = [KinematicsNode(parameter_overrides=sim), AeroNode(parameter_overrides=sim[:1])]
+        if not args.no_estimator:
+            nodes.append(EstimatorNode(parameter_overrides=sim))
+        dyn = [*sim, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
+               Parameter("min_state_subscribers", value=1 + int(not args.no_estimator)),
+               Parameter("min_other_subscribers", value=int(not args.no_estimator))]
+        nodes.append(DynamicsNode(parameter_overrides=dyn))
+        return nodes
+
+    started = time.monotonic()
+    code = run_nodes(make, args=[], done=lambda nodes: nodes[-1].finished.done())
+    print(f"[launch] single process: finished in {time.monotonic() - started:.1f} s (exit {code})", file=sys.stderr)
+    return code
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = _check(args)
+    if problem:
+        print(f"insect-hover launch: error: {problem}", file=sys.stderr)
+        return 2
+    script, max_steps = plan(args)
+    if args.single_process:
+        return run_single_process(args, script, max_steps)
+    from insect_aero.insects import load_insect
+    insect = load_insect(args.insect)
+    echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
+                        overwrite=args.overwrite, estimator=not args.no_estimator)
+    progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
+                        max_steps / args.steps_per_wingbeat,
+                        lambda line: print(line, file=sys.stderr, flush=True))
+    progress.start()
+    started = time.monotonic()
+    try:
+        result = Launcher(specs, echo=echo).run(timeout_s=args.timeout)
+    finally:
+        progress.stop()
+    elapsed = time.monotonic() - started
+    print(f"[launch] {result.message} after {elapsed:.1f} s; exit codes: {result.exit_codes}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(_summary(progress, result.message, result.exit_code, args), indent=1))
+    return result.exit_code

@@ -1,0 +1,110 @@
+"""`insect-hover simulate`: wingbeat-resolved body + wing simulation from the periodic orbit with
+a disturbance, compared with the linear model; CSV trajectory and a JSON/human summary."""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+
+import numpy as np
+
+from insect_aero.insects import InsectParameterError, load_insect
+
+SCHEMES = ("coupled", "rk4", "adaptive")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--insect", default="hoverfly", help="built-in name or YAML path (default hoverfly)")
+    parser.add_argument("--disturb", default="", metavar="NAME=VALUE[,...]",
+                        help="initial disturbance: du, dw, dq (non-dimensional), dtheta (rad), "
+                             "impulse_x, impulse_z (N s), impulse_m (N m s); e.g. du=0.01")
+    parser.add_argument("--wingbeats", type=float, default=50.0, help="length of the run (default 50)")
+    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--scheme", choices=SCHEMES, default="coupled",
+                        help="coupled (node-graph scheme, default), rk4 (monolithic), adaptive (scipy reference)")
+    parser.add_argument("--load-mode", choices=("step", "midpoint"), default="midpoint",
+                        help="coupled scheme: kinematics sample time of the held loads (default midpoint)")
+    parser.add_argument("--out", help="write the trajectory as CSV here")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+
+
+def run(args: argparse.Namespace) -> int:
+    from insect_stability.trim import solve_trim
+    from insect_sim.dynamics.coupling import run_coupled_batch
+    from insect_sim.dynamics.disturbances import DisturbanceError, apply_disturbance, parse_disturbance
+    from insect_sim.dynamics.body_wing import make_system
+    from insect_sim.dynamics.integrators import run_adaptive, run_rk4
+    from insect_sim.dynamics.orbit import find_periodic_orbit
+    from insect_sim.dynamics.trajectory import compare_with_linear, to_nd
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix
+
+    try:
+        insect = load_insect(args.insect)
+        dist = parse_disturbance(args.disturb)
+        if not (args.wingbeats > 0 and np.isfinite(args.wingbeats)):
+            raise ValueError(f"--wingbeats must be positive, got {args.wingbeats}")
+        trim = solve_trim(insect)
+        if not trim.success:
+            raise ValueError(trim.message)
+        system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
+        print(f"{insect.name}: trim found; shooting for the periodic orbit", file=sys.stderr)
+        orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
+                                    load_mode=args.load_mode)
+        y0 = apply_disturbance(system, orbit.state0, 0.0, **dist)
+    except (InsectParameterError, DisturbanceError, ValueError) as error:
+        print(f"insect-hover simulate: error: {error}", file=sys.stderr)
+        return 2
+    print(f"{insect.name}: {args.scheme} run of {args.wingbeats:g} wingbeats at "
+          f"{args.steps_per_wingbeat} steps/wingbeat", file=sys.stderr)
+    ref = orbit.reference_nd
+    if args.scheme == "coupled":
+        res = run_coupled_batch(system, y0[None], wingbeats=args.wingbeats, load_mode=args.load_mode,
+                                reference_nd=ref, progress=True)[0]
+    elif args.scheme == "rk4":
+        res = run_rk4(system, y0, wingbeats=args.wingbeats, reference_nd=ref, progress=True)
+    else:
+        res = run_adaptive(system, y0, wingbeats=args.wingbeats, reference_nd=ref)
+    sc = system.scales
+    a_der, _ = derivative_matrix(insect, trim)
+    x0 = to_nd(y0, sc) - orbit.samples_nd[0]
+    summary = {
+        "insect": insect.name, "scheme": res.scheme, "status": res.status, "message": res.message,
+        "steps_per_wingbeat": system.steps_per_wingbeat, "steps_completed": res.steps_completed,
+        "first_nonlinear_step": res.first_nonlinear_step, "disturbance": dist,
+        "initial_deviation_nd": x0.tolist(),
+        "orbit": {"residual_nd": orbit.residual_nd, "mean_nd": orbit.mean_nd.tolist(),
+                  "drift_nd": orbit.drift_nd.tolist(), "amplitudes_nd": orbit.amplitudes_nd},
+        "vs_linear_derivatives": compare_with_linear(res, a_der, x0, sc),
+        "vs_linear_floquet": compare_with_linear(res, orbit.a_floquet_nd, x0, sc),
+    }
+    if args.out:
+        _write_csv(args.out, res, sc)
+        summary["csv"] = args.out
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2, default=float)
+        print()
+    else:
+        lin = summary["vs_linear_derivatives"]
+        print(f"{insect.name} [{res.scheme}]: status {res.status}: {res.message}")
+        if lin.get("samples"):
+            print(f"  once-per-wingbeat response vs linear model (derivatives): max relative difference "
+                  f"{lin['max_rel_error_linear_range']:.3g} in the linear range")
+            print(f"  vs linearised full dynamics (Floquet): "
+                  f"{summary['vs_linear_floquet']['max_rel_error_linear_range']:.3g}")
+    return 0
+
+
+def _write_csv(path: str, res, sc) -> None:
+    nd = np.column_stack([res.states[:, 0] / sc.velocity_m_s, res.states[:, 1] / sc.velocity_m_s,
+                          res.states[:, 2] * sc.time_s])
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["step", "t_s", "phase", "u_m_s", "w_m_s", "q_rad_s", "theta_rad", "x_m", "z_m",
+                    "u_nd", "w_nd", "q_nd", "du_nd", "dw_nd", "dq_nd", "dtheta_rad",
+                    "force_x_n", "force_z_n", "moment_y_nm"])
+        n = res.steps_per_wingbeat
+        for k in range(res.states.shape[0]):
+            w.writerow([k, repr(float(res.times_s[k])), (k % n) / n, *map(repr, map(float, res.states[k])),
+                        *map(repr, map(float, nd[k])), *map(repr, map(float, res.deviation_nd[k])),
+                        *map(repr, map(float, res.loads[k]))])

@@ -1,0 +1,1 @@
+"""Pure: the body + wing dynamics (no ROS import)."""

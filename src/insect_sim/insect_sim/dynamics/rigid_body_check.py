@@ -1,0 +1,116 @@
+"""Disturbance responses from the periodic orbit, identification of A from them, and the direct
+test of the paper's rigid-body assumption (§2.2, §3.3): eigenvalues of A identified from the
+wingbeat-resolved body + wing dynamics against those of A from the cycle-averaged derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from insect_aero.insects import InsectParams
+from insect_stability.derivatives import compute_derivatives
+from insect_stability.identification import (IdentificationResult, identify_equation_error,
+                                             identify_stroboscopic, match_eigenvalues,
+                                             sort_eigenvalues, system_matrix_from_derivatives)
+from insect_stability.trim import solve_trim
+
+from insect_sim.dynamics.coupling import DEFAULT_LOAD_MODE, run_coupled_batch
+from insect_sim.dynamics.disturbances import apply_disturbance
+from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
+from insect_sim.dynamics.integrators import run_rk4
+from insect_sim.dynamics.orbit import PeriodicOrbit, find_periodic_orbit
+
+#: initial disturbances of the identification runs (non-dimensional; well inside the linear range)
+ID_AMPLITUDE_ND = 1e-5
+
+
+def derivative_matrix(insect: InsectParams, trim=None):
+    """A of paper Eq. 28 from the blade-element derivatives (linear_model is used if present)."""
+    from insect_aero.nondim import reference_scales
+    trim = trim if trim is not None else solve_trim(insect).require()
+    d = compute_derivatives(insect, trim).derivatives
+    sc = reference_scales(insect)
+    try:   # the eigen-analysis module of another engineer, when it exists
+        from insect_stability import linear_model  # noqa: F401
+        a = linear_model.system_matrix(d, sc)     # type: ignore[attr-defined]
+    except Exception:  # noqa: BLE001 - absent or different API: Eq. 28 directly
+        a = system_matrix_from_derivatives(d, sc.mass_nd, sc.inertia_nd, sc.gravity_nd)
+    return np.asarray(a, float), d
+
+
+def responses(system: BodyWingSystem, orbit: PeriodicOrbit, disturbances: list[dict],
+              wingbeats: float, scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_MODE,
+              progress: bool = False):
+    """Runs from the orbit's phase-0 state with each disturbance applied at step 0 (batched)."""
+    y0s = np.array([apply_disturbance(system, orbit.state0, 0.0, **d) for d in disturbances])
+    ref = orbit.reference_nd
+    if scheme == "coupled":
+        return run_coupled_batch(system, y0s, wingbeats=wingbeats, load_mode=load_mode,
+                                 reference_nd=ref, progress=progress)
+    if scheme == "rk4":
+        return run_rk4(system, y0s, wingbeats=wingbeats, reference_nd=ref, progress=progress)
+    raise ValueError(f"unknown scheme {scheme!r}")
+
+
+@dataclass(frozen=True)
+class RigidBodyTest:
+    insect: str
+    wingbeat_frequency_hz: float
+    wingbeats: float
+    orbit: PeriodicOrbit
+    a_derivatives_nd: np.ndarray
+    eig_derivatives_nd: np.ndarray
+    identified: dict            # method -> IdentificationResult
+    eig_floquet_nd: np.ndarray  # from the shooting Jacobian (exact linearisation, no fit)
+    scales: object
+    statuses: list
+
+    def comparison(self) -> dict:
+        sc = self.scales
+        ref = sort_eigenvalues(self.eig_derivatives_nd)
+        out = {}
+        methods = dict(self.identified)
+        for name, ev in [(m, r.eigenvalues_nd) for m, r in methods.items()] + [("floquet-jacobian", self.eig_floquet_nd)]:
+            matched, rel = match_eigenvalues(ref, ev)
+            out[name] = {"eigenvalues_nd": matched, "eigenvalues_n": matched * (1.0 / (sc.time_s * sc.wingbeat_frequency_hz)),
+                         "relative_difference": rel, "max_relative_difference": float(np.max(rel))}
+        return out
+
+
+def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: str = "coupled",
+                    load_mode: str = DEFAULT_LOAD_MODE, wingbeats: float | None = None,
+                    amplitude_nd: float = ID_AMPLITUDE_ND, progress: bool = False) -> RigidBodyTest:
+    trim = solve_trim(insect).require()
+    system = make_system(insect, trim.kinematics, steps_per_wingbeat)
+    sc = system.scales
+    a_der, _ = derivative_matrix(insect, trim)
+    ev_der = np.linalg.eigvals(a_der)
+    if progress:
+        print(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit", file=sys.stderr)
+    orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
+    ev_f = np.linalg.eigvals(orbit.a_floquet_nd)
+    if wingbeats is None:
+        # long enough for the slow modes, short enough that the unstable one stays linear
+        growth = max(float(np.max(np.real(ev_der))), float(np.max(np.real(ev_f))), 1e-6)
+        growth_per_wb = growth * sc.wingbeat_period_nd
+        wingbeats = float(np.clip(math.floor(math.log(100.0) / growth_per_wb), 10, 60))
+    a = amplitude_nd
+    # +- pairs: the odd part (r(+a) - r(-a)) / 2 of each response cancels the even-order
+    # (quadratic) nonlinearity, e.g. Z ~ u^2, which otherwise leaks into the slow heave mode
+    names = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
+    dists = [{k: a} for k in names] + [{k: -a} for k in names]
+    if progress:
+        print(f"{insect.name}: 8 disturbance runs (+-) of {wingbeats:g} wingbeats ({scheme})", file=sys.stderr)
+    runs = responses(system, orbit, dists, wingbeats, scheme, load_mode, progress)
+    n = steps_per_wingbeat
+    m = min(r.deviation_nd.shape[0] for r in runs)
+    dev = [0.5 * (runs[i].deviation_nd[:m] - runs[i + 4].deviation_nd[:m]) for i in range(4)]
+    strobe = identify_stroboscopic([d[::n] for d in dev], sc.wingbeat_period_nd)
+    eqerr = identify_equation_error(dev, n, sc.wingbeat_period_nd)
+    return RigidBodyTest(insect.name, insect.wingbeat_frequency_hz, wingbeats, orbit, a_der, ev_der,
+                         {"stroboscopic": strobe, "equation-error": eqerr}, ev_f, sc,
+                         [r.status for r in runs])

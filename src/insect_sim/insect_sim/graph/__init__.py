@@ -1,0 +1,1 @@
+"""The ROS ring: graph contract, node process start-up, conversions, launcher."""

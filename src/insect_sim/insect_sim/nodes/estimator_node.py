@@ -1,0 +1,126 @@
+"""Stability estimator node: identifies A online from the body-state stream and the disturbance
+events, and publishes the eigenmodes whenever the estimate updates (once per wingbeat after
+enough data) on ``/insect/stability/identified``, with the fit quality and a converged flag.
+The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
+code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
+
+A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
+:func:`insect_stability.linear_model.analyse_matrix`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
+
+from insect_aero.insects import load_insect
+from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
+                                     TOPIC_IDENTIFIED, TOPIC_STATE, run_nodes)
+from insect_aero.nondim import reference_scales
+from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
+
+from insect_stability.derivatives import compute_derivatives
+from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
+from insect_stability.online_estimator import METHODS, OnlineEstimator
+from insect_stability.trim import solve_trim
+
+
+def eigenmode_msgs(analysis: EigenAnalysis) -> list[Eigenmode]:
+    out = []
+    for mode in analysis.modes:
+        lam = mode.eigenvalue_uc
+        out.append(Eigenmode(
+            kind=mode.kind, real_per_s=mode.eigenvalue_per_s.real, imag_per_s=mode.eigenvalue_per_s.imag,
+            real_uc=lam.real, imag_uc=lam.imag, real_n=mode.eigenvalue_n.real, imag_n=mode.eigenvalue_n.imag,
+            period_s=float(mode.period_s), time_to_double_or_half_s=float(mode.time_to_double_or_half_s),
+            doubles=bool(mode.doubles), eigenvector_magnitude=[float(v) for v in mode.magnitude],
+            eigenvector_phase_deg=[float(v) for v in mode.phase_deg]))
+    return out
+
+
+def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, stamp,
+               fit_quality: float = math.nan, converged: bool = False, n_samples: int = 0) -> StabilityReport:
+    msg = StabilityReport(insect=insect, source=source, method=method,
+                          a_matrix_nd=[float(v) for v in np.asarray(analysis.system_matrix_nd).ravel()],
+                          modes=eigenmode_msgs(analysis), fit_quality=float(fit_quality),
+                          converged=bool(converged), n_samples=int(n_samples),
+                          largest_eigenvalue_over_n=float(analysis.largest_eigenvalue_over_n))
+    msg.header.stamp = stamp
+    msg.header.frame_id = "body"
+    return msg
+
+
+class EstimatorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("stability_estimator", **kwargs)
+        insect_name = self.declare_parameter("insect", "hoverfly", ParameterDescriptor(
+            description="built-in insect name or path of an insect YAML file", read_only=True)).value
+        spw = self.declare_parameter("steps_per_wingbeat", 64, ParameterDescriptor(
+            description="lock-step steps per wingbeat (as the dynamics node)", read_only=True,
+            integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
+        method = self.declare_parameter("method", "stroboscopic", ParameterDescriptor(
+            description=f"identification method: one of {METHODS}", read_only=True)).value
+        tolerance = self.declare_parameter("convergence_tolerance", 0.01, ParameterDescriptor(
+            description="relative eigenvalue change over the window below which the estimate is converged",
+            read_only=True, floating_point_range=[FloatingPointRange(from_value=1e-6, to_value=1.0, step=0.0)])).value
+        range_nd = self.declare_parameter("identification_range_nd", 0.02, ParameterDescriptor(
+            description="largest |du+|, |dw+|, |dq+| used in the fit (|dtheta| up to 2.5 times it)",
+            read_only=True, floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=0.1, step=0.0)])).value
+        min_events = self.declare_parameter("min_events", 4, ParameterDescriptor(
+            description="disturbance segments needed before the estimate may be called converged",
+            read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
+        self._insect = load_insect(insect_name)
+        self._scales = reference_scales(self._insect)
+        trim = solve_trim(self._insect).require()
+        derivatives = compute_derivatives(self._insect, trim).derivatives
+        self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
+                                                   source="derivatives")
+        period_nd = 1.0 / (self._insect.wingbeat_frequency_hz * self._scales.time_s)
+        self._estimator = OnlineEstimator(spw, period_nd, method=method, min_events=min_events,
+                                          tolerance=tolerance, range_nd=range_nd)
+        self._spw = spw
+        self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
+        self._pub_derivatives = self.create_publisher(StabilityReport, TOPIC_DERIVATIVE_MODES, LATCHED_QOS)
+        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS)
+        self._published_derivatives = False
+        self.last_estimate = None
+        self.get_logger().info(f"estimator for {self._insect.name} ({method}); derivative-based eigenvalues "
+                               f"(U/c): {np.round(self._derivative_analysis.eigenvalues_uc, 5).tolist()}")
+
+    def _on_event(self, msg: DisturbanceEvent) -> None:
+        self._estimator.add_event(msg.effective_step)
+
+    def _on_state(self, msg: BodyState) -> None:
+        if not self._published_derivatives:
+            self._pub_derivatives.publish(report_msg(self._derivative_analysis, self._insect.name,
+                                                     StabilityReport.SOURCE_DERIVATIVES, "derivatives",
+                                                     msg.header.stamp))
+            self._published_derivatives = True
+        # the deviation from the periodic orbit; the estimator keeps only its identification range
+        self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+        if msg.step_index % self._spw != 0 or self._estimator.n_events == 0:
+            return
+        estimate = self._estimator.estimate()
+        if estimate is None:
+            return
+        try:
+            analysis = analyse_matrix(estimate.a_matrix_nd, self._scales, source=f"identified ({estimate.method})")
+        except ValueError:
+            return
+        self.last_estimate = estimate
+        self._pub_identified.publish(report_msg(analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED,
+                                                estimate.method, msg.header.stamp, estimate.fit_quality,
+                                                estimate.converged, estimate.n_samples))
+
+
+def main(args=None) -> int:
+    return run_nodes(lambda: [EstimatorNode()], args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

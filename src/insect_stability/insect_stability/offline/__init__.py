@@ -1,0 +1,1 @@
+"""Offline analysis of a recorded run (pure: records in, results out)."""
