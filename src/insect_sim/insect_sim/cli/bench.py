@@ -1,15 +1,6 @@
 """`insect-hover bench NAME`: benchmarks that print figures (never timed assertions in tests).
 
-Each benchmark lives beside the code it measures; this module only dispatches:
-
-=========== ============================================ ==========================================
-name        what it measures                             module
-=========== ============================================ ==========================================
-analysis    trim + derivatives + eigen-analysis, 5 insects insect_sim.bench.analysis
-dynamics    wingbeats per wall-second, per scheme        insect_sim.bench.dynamics
-bus         lock-step steps per second on the bus        insect_sim.bench.bus
-recorder    recorder throughput and lock-step overhead   insect_sim.bench.recorder
-=========== ============================================ ==========================================
+The benchmarks are listed in :data:`insect_sim.bench.BENCHMARKS`; this module only dispatches.
 """
 
 from __future__ import annotations
@@ -17,16 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-BENCHMARKS: dict[str, tuple[str, str, str]] = {
-    "analysis": ("insect_sim.bench.analysis", "bench_analysis",
-                 "wall time of trim + derivatives + eigen-analysis for the five insects"),
-    "dynamics": ("insect_sim.bench.dynamics", "bench_dynamics",
-                 "wingbeats per wall-second: monolithic, coupled and a plain per-step loop"),
-    "bus": ("insect_sim.bench.bus", "bench_bus",
-            "lock-step steps per second of the node graph against the in-process coupled scheme"),
-    "recorder": ("insect_sim.bench.recorder", "bench_recorder",
-                 "recorder throughput against the raw mcap writer, and its lock-step overhead"),
-}
+from insect_sim.bench import BENCHMARKS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

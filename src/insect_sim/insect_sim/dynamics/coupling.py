@@ -34,7 +34,7 @@ from insect_aero.kinematics import WingAngles, wing_angles
 from insect_aero.wing_frames import wing_frames
 
 from insect_sim.dynamics.body_wing import BodyWingSystem, derivative_with_terms
-from insect_sim.dynamics.trajectory import Recorder, SimulationResult, StatusLimits, StatusMonitor, DEFAULT_LIMITS
+from insect_sim.dynamics.trajectory import TrajectoryBuffer, SimulationResult, StatusLimits, StatusMonitor, DEFAULT_LIMITS
 
 LOAD_MODES = ("step", "midpoint")
 DEFAULT_LOAD_MODE = "midpoint"
@@ -166,7 +166,7 @@ def run_coupled(system: BodyWingSystem, y0, wingbeats: float | None = None, step
     dt = system.dt_s
     y = np.asarray(y0, dtype=float).reshape(6)
     mon = StatusMonitor(system.scales, 1, reference_nd, limits)
-    rec = Recorder(1)
+    rec = TrajectoryBuffer(1)
     active = np.array([True])
     k0 = int(round(t0_s / dt))
     for k in range(n_steps + 1):
@@ -202,7 +202,7 @@ def run_coupled_batch(system: BodyWingSystem, y0s, wingbeats: float | None = Non
     y = np.array(y0s, dtype=float).reshape(-1, 6)
     n_traj = y.shape[0]
     mon = StatusMonitor(system.scales, n_traj, reference_nd, limits)
-    rec = Recorder(n_traj)
+    rec = TrajectoryBuffer(n_traj)
     active = np.ones(n_traj, bool)
     k0 = int(round(t0_s / dt))
     for k in range(n_steps + 1):

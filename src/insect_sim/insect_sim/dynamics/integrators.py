@@ -21,7 +21,7 @@ from insect_aero.wing_frames import wing_frames
 
 from insect_sim.dynamics.coupling import _n_steps, aero_loads_batch
 from insect_sim.dynamics.body_wing import BodyWingSystem, accelerations, state_derivative
-from insect_sim.dynamics.trajectory import DEFAULT_LIMITS, Recorder, SimulationResult, StatusLimits, StatusMonitor
+from insect_sim.dynamics.trajectory import DEFAULT_LIMITS, TrajectoryBuffer, SimulationResult, StatusLimits, StatusMonitor
 
 
 def _rhs_with_loads(system: BodyWingSystem, t: float, y, aero: bool):
@@ -60,7 +60,7 @@ def run_rk4(system: BodyWingSystem, y0, wingbeats: float | None = None, steps: i
     y = np.array(y0, dtype=float).reshape(-1, 6)
     n_traj = y.shape[0]
     mon = StatusMonitor(system.scales, n_traj, reference_nd, limits)
-    rec = Recorder(n_traj)
+    rec = TrajectoryBuffer(n_traj)
     active = np.ones(n_traj, bool)
     k0 = int(round(t0_s / dt))
     for k in range(n_steps + 1):
@@ -137,7 +137,7 @@ def run_adaptive(system: BodyWingSystem, y0, wingbeats: float | None = None,
     sol = solve_ivp(lambda t, y: _direct_rhs(system, t, y, aero)[0], (0.0, t_eval[-1]), y0,
                     method=method, t_eval=t_eval, rtol=rtol, atol=atol, events=event)
     mon = StatusMonitor(sc, 1, reference_nd, limits)
-    rec = Recorder(1)
+    rec = TrajectoryBuffer(1)
     active = np.array([True])
     for k in range(sol.y.shape[1]):
         yk = sol.y[:, k]

@@ -136,8 +136,9 @@ class StatusMonitor:
 
 
 @dataclass
-class Recorder:
-    """Growing per-trajectory histories."""
+class TrajectoryBuffer:
+    """Growing per-trajectory histories of one run (times, states, loads, deviations), turned
+    into :class:`SimulationResult` objects at the end."""
 
     n_traj: int
     times: list = field(default_factory=list)
