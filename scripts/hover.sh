@@ -5,14 +5,15 @@
 #   scripts/hover.sh demo [ARGS...]   run the main job end to end (`insect-hover demo ARGS...`:
 #                                     analysis vs the paper, a recorded bus run, identification
 #                                     online and offline, report in out/<insect>/report.md)
-#   scripts/hover.sh test [ARGS...]   run the tests (pytest over test/ and src/*/test/; ARGS go
-#                                     to pytest)
+#   scripts/hover.sh test [ARGS...]   lint (ruff, config in ruff.toml), then the tests (pytest
+#                                     over test/ and src/*/test/; ARGS go to pytest); a lint
+#                                     finding fails the command before any test runs
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 venv=${INSECT_HOVER_VENV:-$repo/.venv}
 
-usage() { sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 [ $# -ge 1 ] || { usage >&2; exit 2; }
 command=$1; shift
 case "$command" in
@@ -32,5 +33,8 @@ export PYTHONUNBUFFERED=1
 
 case "$command" in
   demo) exec "$venv/bin/insect-hover" demo "$@" ;;
-  test) cd "$repo" && exec "$venv/bin/python" -m pytest "$@" ;;
+  test)
+    cd "$repo"
+    "$venv/bin/ruff" check --quiet . || { printf 'hover.sh: lint failed (ruff check, see above)\n' >&2; exit 1; }
+    exec "$venv/bin/python" -m pytest "$@" ;;
 esac

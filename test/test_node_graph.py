@@ -10,13 +10,11 @@
 
 from __future__ import annotations
 
-import json
 import math
 import threading
 import time
 
 import numpy as np
-import pytest
 
 from insect_aero.kinematics import wing_angles
 from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,

@@ -2,7 +2,6 @@
 one recorded in the bag, PNGs written; bad input (corrupt, truncated, non-MCAP, non-ROS MCAP,
 unknown topic, wrong insect) gets a clear error and writes nothing."""
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np

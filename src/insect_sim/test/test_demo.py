@@ -4,7 +4,6 @@ figures; and bad input."""
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 from insect_sim.recording.testing import ros_env
 

@@ -18,7 +18,7 @@ Fit quality: ``fit_r2`` is 1 - ||residual||^2 / ||target - mean||^2 per state ro
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np

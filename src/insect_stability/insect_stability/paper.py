@@ -44,7 +44,6 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 
-import numpy as np
 
 from insect_aero.insects import PAPER_INSECTS, load_insect
 from insect_aero.nondim import ReferenceScales, reference_scales

@@ -1,6 +1,5 @@
 """Derivative series (paper §2.6): fitted-curve tangents against direct central differences."""
 
-import numpy as np
 import pytest
 
 from insect_aero.blade_element import wing_model

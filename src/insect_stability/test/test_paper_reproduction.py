@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from insect_aero.insects import PAPER_INSECTS, load_insect
-from insect_aero.nondim import reference_scales
 from insect_stability.derivatives import DERIVATIVE_NAMES, StabilityDerivatives
-from insect_stability.paper import (GROSS_FACTOR, KNOWN_MISPRINTS, _deviation, _evaluate,
+from insect_stability.paper import (KNOWN_MISPRINTS, _deviation, _evaluate,
                                     eigen_from_paper_derivatives, load_paper_tables,
                                     paper_derivatives, propagated_half_widths)
 

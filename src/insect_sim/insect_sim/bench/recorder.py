@@ -85,7 +85,6 @@ def default_kind() -> str:
 
 def _publish_main(args: argparse.Namespace) -> int:
     import rclpy
-    from rclpy.duration import Duration
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 

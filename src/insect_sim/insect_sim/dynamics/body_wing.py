@@ -44,7 +44,7 @@ from insect_aero.blade_element import WingGeometry, WingModel, wing_geometry, wi
 from insect_aero.insects import InsectParams
 from insect_aero.kinematics import WingAngles, WingKinematicsParams, wing_angles
 from insect_aero.nondim import ReferenceScales, reference_scales
-from insect_aero.planform import WingInertia, hinge_position_m, wing_inertia
+from insect_aero.planform import WingInertia, wing_inertia
 from insect_aero.wing_frames import WingFrames, wing_frames
 
 STATE_NAMES = ("u_m_s", "w_m_s", "q_rad_s", "theta_rad", "x_m", "z_m")

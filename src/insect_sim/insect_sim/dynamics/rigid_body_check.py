@@ -13,7 +13,7 @@ import numpy as np
 
 from insect_aero.insects import InsectParams
 from insect_stability.derivatives import compute_derivatives
-from insect_stability.identification import (IdentificationResult, identify_equation_error,
+from insect_stability.identification import (identify_equation_error,
                                              identify_stroboscopic, match_eigenvalues,
                                              sort_eigenvalues, system_matrix_from_derivatives)
 from insect_stability.trim import solve_trim

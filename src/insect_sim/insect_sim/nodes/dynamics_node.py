@@ -25,7 +25,6 @@ import time
 import numpy as np
 import rclpy
 import rclpy.duration
-from rclpy.experimental import EventsExecutor
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor

@@ -25,7 +25,7 @@ from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATI
 from insect_msgs.msg import WingKinematics, WingState
 
 from insect_sim.dynamics.coupling import kinematics_time_s, load_sample_time
-from insect_sim.graph.sim_setup import SimulationSetup, declare_simulation_parameters, stamp_from_seconds
+from insect_sim.graph.sim_setup import declare_simulation_parameters, stamp_from_seconds
 
 
 def fill_wing_state(out: WingState, angles, i: int = 0) -> WingState:

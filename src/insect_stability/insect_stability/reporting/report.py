@@ -8,7 +8,6 @@ the run, and returns the markdown; :func:`write_report` writes it.
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
