@@ -120,7 +120,7 @@ def wing_inertia(insect: InsectParams, n_strips: int = 400) -> WingInertia:
 def hinge_position_m(insect: InsectParams) -> np.ndarray:
     """Right-wing hinge relative to the body centre of mass, body axes (x fwd, y right, z down).
 
-    DESIGN §3 / Ellington (1984b): chi_0 is the free-hanging body angle, at which the centre of
+    Ellington (1984b): chi_0 is the free-hanging body angle, at which the centre of
     mass lies directly below the hinge. At the hover body angle chi the body is pitched nose-up
     by (chi - chi_0) from that attitude, which rotates the hinge (distance l1 from the centre of
     mass) by the same angle: hinge = l1 (-sin(chi - chi0), 0, -cos(chi - chi0)). The lateral

@@ -1,4 +1,4 @@
-"""Benchmarks of the analysis library (figures printed, never asserted: DESIGN §6).
+"""Benchmarks of the analysis library (figures printed, never asserted in tests).
 
 ``bench_analysis``: wall time of trim (§3.1), derivatives (§2.6) and eigen-analysis with the
 approximate roots (Eq. 28, §3.4) for each of the five insects, and the total (target < 2 s on

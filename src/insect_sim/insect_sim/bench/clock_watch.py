@@ -28,27 +28,24 @@ class ClockWatch:
         self.last = now
         self.count += 1
 
-    def _spin(self) -> None:
+    def _make_node(self, context):
         import rclpy
-        from rclpy.experimental import EventsExecutor
-        from rclpy.signals import SignalHandlerOptions
         from rosgraph_msgs.msg import Clock
 
         from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK
-        context = rclpy.Context()
-        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node('bench_clock_watch', context=context)
+        node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        return node
+
+    def _spin(self) -> None:
+        from insect_sim.graph.process import NodeSession
         try:
-            node = rclpy.create_node('bench_clock_watch', context=context)
-            node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
-            executor = EventsExecutor(context=context)
-            executor.add_node(node)
-            self._ready.set()
-            while not self._stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-            node.destroy_node()
+            with NodeSession(self._make_node) as session:
+                self._ready.set()
+                while not self._stop.is_set():
+                    session.executor.spin_once(timeout_sec=0.05)
         finally:
             self._ready.set()
-            rclpy.try_shutdown(context=context)
 
     def start(self) -> 'ClockWatch':
         self._thread.start()

@@ -90,26 +90,22 @@ class Progress:
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
-    def _spin(self) -> None:
+    def _make_node(self, context):
         import rclpy
-        from rclpy.experimental import EventsExecutor
         from rosgraph_msgs.msg import Clock
 
-        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
         from insect_msgs.msg import StabilityReport
-        context = rclpy.Context()
-        rclpy.init(context=context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        try:
-            node = rclpy.create_node("launcher_monitor", context=context)
-            node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
-            node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
-            executor = EventsExecutor(context=context)
-            executor.add_node(node)
+        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
+        node = rclpy.create_node("launcher_monitor", context=context)
+        node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
+        return node
+
+    def _spin(self) -> None:
+        from insect_sim.graph.process import NodeSession
+        with NodeSession(self._make_node) as session:
             while not self._stop.is_set():
-                executor.spin_once(timeout_sec=0.1)
-            node.destroy_node()
-        finally:
-            rclpy.try_shutdown(context=context)
+                session.executor.spin_once(timeout_sec=0.1)
 
     def _on_clock(self, msg) -> None:
         self.sim_time_s = msg.clock.sec + msg.clock.nanosec * 1e-9
@@ -147,7 +143,7 @@ def run_single_process(args, script, max_steps) -> int:
     from rclpy.parameter import Parameter
 
     from insect_sim.nodes.aero_node import AeroNode
-    from insect_sim.graph.contract import run_nodes
+    from insect_sim.graph.process import run_nodes
     from insect_sim.nodes.estimator_node import EstimatorNode
 
     from insect_sim.nodes.dynamics_node import DynamicsNode

@@ -3,8 +3,6 @@ node of the hover graph, the recorder, the player and the tools (docs/node_graph
 
 from __future__ import annotations
 
-import time
-
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 NAMESPACE = "/insect"
@@ -37,80 +35,3 @@ LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliabilit
 #: Reports that a late subscriber should still get (the latest derivative-based modes).
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def wait_for_subscribers(node, publishers_and_counts, timeout_s: float, executor=None) -> bool:
-    """Spin until each publisher has at least its count of matched subscriptions."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if all(pub.get_subscription_count() >= n for pub, n in publishers_and_counts):
-            return True
-        if executor is not None:
-            executor.spin_once(timeout_sec=0.05)
-        else:
-            time.sleep(0.05)
-    return False
-
-
-class StopFlag:
-    """SIGINT/SIGTERM set a flag instead of raising, so a node can finish its work cleanly.
-
-    Use with ``rclpy.init(signal_handler_options=SignalHandlerOptions.NO)``: rclpy's own handler
-    does not stop ``EventsExecutor.spin()`` here (it keeps spinning at full CPU), so every node
-    spins with ``spin_once`` in :func:`spin_until` instead.
-    """
-
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def install(self) -> "StopFlag":
-        import signal
-
-        def handler(signum, _frame):
-            self.signal = signum
-
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
-        return self
-
-    def __bool__(self) -> bool:
-        return self.signal is not None
-
-
-def spin_until(executor, stop: StopFlag, done=lambda: False, poll_s: float = 0.05) -> None:
-    """Spin ``executor`` until a stop signal or ``done()``."""
-    while not stop and not done():
-        executor.spin_once(timeout_sec=poll_s)
-
-
-def run_nodes(make_nodes, args=None, done=None) -> int:
-    """The ``main()`` of a node process: init rclpy with our signal handling, build the nodes,
-    spin them on one EventsExecutor until SIGINT/SIGTERM or ``done(nodes)``; call each node's
-    ``on_shutdown(signalled=...)`` if it has one; return the exit code (``exit_code`` of the
-    first node that has one, else 0)."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    stop = StopFlag().install()
-    code = 0
-    with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
-        nodes = list(make_nodes())
-        executor = EventsExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        try:
-            spin_until(executor, stop, (lambda: done(nodes)) if done else (lambda: False))
-        except ExternalShutdownException:
-            pass
-        for node in nodes:
-            code = code or int(getattr(node, "exit_code", 0) or 0)
-            finish = getattr(node, "on_shutdown", None)
-            if finish is not None:
-                finish(signalled=bool(stop))
-        # destroy explicitly so the endpoints leave the graph now, not at a lease timeout
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-    return code

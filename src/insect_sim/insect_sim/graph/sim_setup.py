@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
 from insect_aero.insects import InsectParams, load_insect
@@ -50,7 +49,3 @@ def declare_simulation_parameters(node) -> SimulationSetup:
         description=f"kinematics sample time of the held loads: one of {LOAD_MODES}", read_only=True)).value
     return build_setup(insect, steps, mode)
 
-
-def stamp_from_seconds(t_s: float) -> Time:
-    ns = int(round(t_s * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

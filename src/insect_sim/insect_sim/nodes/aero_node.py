@@ -20,20 +20,15 @@ from insect_msgs.msg import AeroLoads, BodyState, LoadComponents, WingKinematics
 
 from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads, wing_model
 from insect_aero.insects import load_insect
-from insect_aero.kinematics import WingAngles
 from insect_aero.nondim import reference_scales
-from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH, WING_STATE_FIELDS, run_nodes,
-                    wait_for_subscribers)
+from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
+                                       TOPIC_WRENCH)
+from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
+from insect_sim.graph.process import run_nodes, wait_for_subscribers
 
 
-_ANGLE_FIELDS = tuple(field for field, _attr in WING_STATE_FIELDS)   # in WingAngles order
 #: phases whose geometry is kept (a wingbeat has steps_per_wingbeat of them)
 GEOMETRY_CACHE_SIZE = 8192
-
-
-def angles_from_msg(wing) -> WingAngles:
-    """WingState message -> length-1 WingAngles (exactly the floats that were published)."""
-    return WingAngles(*(np.array([getattr(wing, f)]) for f in _ANGLE_FIELDS))
 
 
 def _fill_components(out: LoadComponents, loads: Loads) -> None:
@@ -109,7 +104,7 @@ class AeroNode(Node):
         """Stage (a) of the loads (body-motion independent) for these wing angles, cached by
         their exact values: the kinematics node sends the same floats for a phase every wingbeat
         (the result is the one :func:`right_wing_loads` computes, bit for bit)."""
-        key = tuple(getattr(wing, f) for f in _ANGLE_FIELDS)
+        key = wing_angle_key(wing)
         geometry = self._geometry_cache.get(key)
         if geometry is None:
             geometry = wing_geometry(self._model, angles_from_msg(wing))
@@ -130,9 +125,7 @@ class AeroNode(Node):
         f, m = pair.total.force_n[0], pair.total.moment_nm[0]
         w = self._wrench
         w.header.stamp = state.header.stamp
-        # REP 103 base_link: y and z flip sign (exact, so the dynamics node gets the same floats)
-        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = float(f[0]), -float(f[1]), -float(f[2])
-        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(m[0]), -float(m[1]), -float(m[2])
+        fill_wrench_ros(w.wrench, f, m)
         out.force_x_nd = float(f[0]) / self._scales.force_n
         out.force_z_nd = float(f[2]) / self._scales.force_n
         out.moment_y_nd = float(m[1]) / self._scales.moment_nm

@@ -18,7 +18,6 @@ publishes the WrenchStamped every step).
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 
@@ -33,9 +32,10 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_sim.graph.contract import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
-                                     TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_KINEMATICS,
-                                     TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH)
+from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_RESET, TOPIC_CLOCK,
+                                       TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
+                                       TOPIC_WRENCH)
+from insect_sim.graph.process import run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
@@ -44,7 +44,8 @@ from insect_sim.dynamics.disturbance_requests import (DisturbanceLimits, Disturb
                                     apply_request, parse_request)
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
-from insect_sim.graph.sim_setup import declare_simulation_parameters, stamp_from_seconds
+from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
+from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 EXIT_DONE = 0
 EXIT_STALLED = 3
@@ -263,19 +264,11 @@ class DynamicsNode(Node):
             self._publish_standard(stamp, y)
 
     def _publish_standard(self, stamp, y) -> None:
-        # REP 103: ROS world (odom) x forward, y left, z up; body (base_link) x forward, y left,
-        # z up. Paper axes map by diag(1, -1, -1); a nose-up pitch theta is -theta about ROS y.
         odom = Odometry()
         odom.header.stamp = stamp
         odom.header.frame_id = "odom"
         odom.child_frame_id = "base_link"
-        odom.pose.pose.position.x = float(y[4])
-        odom.pose.pose.position.z = -float(y[5])
-        odom.pose.pose.orientation.y = math.sin(-0.5 * float(y[3]))
-        odom.pose.pose.orientation.w = math.cos(-0.5 * float(y[3]))
-        odom.twist.twist.linear.x = float(y[0])
-        odom.twist.twist.linear.z = -float(y[1])
-        odom.twist.twist.angular.y = -float(y[2])
+        fill_odometry(odom, y)
         self._pub_odom.publish(odom)
         tf = TransformStamped()
         tf.header = odom.header
@@ -293,9 +286,7 @@ class DynamicsNode(Node):
         if step != self._k:
             self.get_logger().error(f"loads of step {step} received at step {self._k}: ignored")
             return
-        # back from REP 103 to the paper's body axes: exact sign flips
-        f, m = msg.wrench.force, msg.wrench.torque
-        loads = AeroSample(self._k * s.system.dt_s, f.x, -f.z, -m.y)
+        loads = AeroSample(self._k * s.system.dt_s, *longitudinal_loads_from_wrench(msg.wrench))
         self._y = advance(s.system, self._y, loads, self._k * s.system.dt_s, s.system.dt_s)
         self._k += 1
         self._last_progress = time.monotonic()

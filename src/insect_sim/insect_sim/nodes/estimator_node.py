@@ -19,7 +19,8 @@ from rclpy.node import Node
 
 from insect_aero.insects import load_insect
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
-                                     TOPIC_IDENTIFIED, TOPIC_STATE, run_nodes)
+                                       TOPIC_IDENTIFIED, TOPIC_STATE)
+from insect_sim.graph.process import run_nodes
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
 

@@ -20,18 +20,13 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, WING_STATE_FIELDS, run_nodes,
-                                     wait_for_subscribers)
-from insect_msgs.msg import WingKinematics, WingState
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_msgs.msg import WingKinematics
 
 from insect_sim.dynamics.coupling import kinematics_time_s, load_sample_time
-from insect_sim.graph.sim_setup import declare_simulation_parameters, stamp_from_seconds
-
-
-def fill_wing_state(out: WingState, angles, i: int = 0) -> WingState:
-    for field, attr in WING_STATE_FIELDS:
-        setattr(out, field, float(getattr(angles, attr)[i]))
-    return out
+from insect_sim.graph.convert import fill_wing_state, stamp_from_seconds
+from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 
 class KinematicsNode(Node):

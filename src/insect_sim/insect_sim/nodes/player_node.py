@@ -122,8 +122,9 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
     make_clock = clock and CLOCK_TOPIC not in played
 
     import rclpy
-    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
+
+    from insect_sim.graph.process import NodeSession
 
     stopped: list[int] = []
 
@@ -132,9 +133,9 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
-    context = rclpy.Context()
-    rclpy.init(args=ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node(NODE_NAME, context=context)
+    session = NodeSession(lambda context: rclpy.create_node(NODE_NAME, context=context), ros_args,
+                          spin=False)
+    node = session.node
     published = {t: 0 for t in played}
     try:
         pubs = {t: node.create_publisher(classes[t], t, qos[t]) for t in played}
@@ -202,8 +203,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
               file=sys.stderr, flush=True)
         return 1
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        session.close()
     total = sum(published.values())
     print(f'player: published {total} messages on {len(played)} topics'
           + (f' (+{clock_count} /clock)' if clock_pub else '')

@@ -29,7 +29,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from insect_sim.graph.contract import StopFlag
+from insect_sim.graph.process import NodeSession, StopFlag
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 
@@ -240,20 +240,15 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         print(f'recorder: error: {output}: cannot create: {error}', file=sys.stderr)
         return 2
 
-    import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
 
     flag = StopFlag().install()
-    context = rclpy.Context()
-    rclpy.init(args=ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    session = node = None
     try:
-        node = _make_node(writer, context=context, only_topics=only_topics, exclude=exclude,
-                          discovery_period_s=discovery_period_s, log=log)
-        executor = EventsExecutor(context=context)
-        executor.add_node(node)
+        session = NodeSession(lambda context: _make_node(
+            writer, context=context, only_topics=only_topics, exclude=exclude,
+            discovery_period_s=discovery_period_s, log=log), ros_args)
+        node, context, executor = session.node, session.context, session.executor
         log(f'recorder: recording {output} (compression {writer.compression.name.lower()}, '
             f'chunks of {chunk_size} bytes)')
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
@@ -267,9 +262,8 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         pass
     finally:
         writer.finish()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        if session is not None:
+            session.close()
     topics = node.topics if node is not None else {}
     print(f'recorder: wrote {writer.message_count} messages on {len(topics)} topics to {output} '
           f'({writer.bytes_written / 1e6:.3f} MB, finalised)', flush=True)
