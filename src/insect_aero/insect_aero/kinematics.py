@@ -60,12 +60,6 @@ class WingKinematicsParams:
     def period_s(self) -> float:
         return 1.0 / self.wingbeat_frequency_hz
 
-    def with_trim(self, alpha_down_rad: float, alpha_up_rad: float,
-                  mean_stroke_rad: float) -> "WingKinematicsParams":
-        return WingKinematicsParams(
-            self.stroke_amplitude_rad, self.wingbeat_frequency_hz, mean_stroke_rad,
-            alpha_down_rad, alpha_up_rad, self.flip_fraction, self.stroke_plane_angle_rad)
-
 
 def kinematics_for(insect: InsectParams, alpha_down_rad: float, alpha_up_rad: float,
                    mean_stroke_rad: float) -> WingKinematicsParams:

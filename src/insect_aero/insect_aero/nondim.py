@@ -31,10 +31,6 @@ class ReferenceScales:
         """Wingbeat period in units of c/U."""
         return 1.0 / (self.wingbeat_frequency_hz * self.time_s)
 
-    def per_s_to_uc(self, rate_per_s: complex) -> complex:
-        """An eigenvalue in 1/s to units of U/c."""
-        return rate_per_s * self.time_s
-
     def uc_to_per_s(self, rate_uc: complex) -> complex:
         return rate_uc / self.time_s
 

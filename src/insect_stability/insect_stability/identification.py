@@ -26,8 +26,6 @@ from scipy.linalg import logm
 
 from .linear_model import system_matrix
 
-STATE_NAMES_ND = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
-
 
 class IdentificationError(ValueError):
     """The data cannot determine A (too few samples, rank deficient, non-finite)."""

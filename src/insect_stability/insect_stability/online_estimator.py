@@ -7,8 +7,8 @@ paper's Eq. 27, published by the dynamics node. Disturbance events split it into
 disturbance is a jump: no map is fitted across one). Within a segment only the samples before
 the deviation first leaves the *identification range* are used: beyond it the products of
 deviations (the -u q, -w q terms of Eq. 22, the quadratic aerodynamics) bias a linear fit, and
-the weakly damped slow mode is the first casualty (measured: a 0.005 step in q left the slow
-subsidence root with the wrong sign when the whole linear range, |dq+| < 0.1, was used).
+the weakly damped slow mode is the first casualty (fitted over the whole linear range,
+|dq+| < 0.1, a 0.005 step in q gives the slow subsidence root the wrong sign).
 
 Methods (:mod:`insect_stability.identification`, one implementation each):
 * ``stroboscopic``: samples once per wingbeat (phase 0), x_{k+1} = Phi x_k, A = log(Phi)/T;

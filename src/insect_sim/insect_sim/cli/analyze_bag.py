@@ -115,8 +115,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
             cols["x"].append((msg.u_nd, msg.w_nd, msg.q_nd, msg.theta_rad))
             cols["t"].append(float(msg.time_nd))
             cols["status"].append(str(msg.status))
-            if hasattr(msg, "dtheta_rad"):      # newer BodyState: the deviation from the orbit
-                cols["dx"].append((msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+            cols["dx"].append((msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
         elif role == "events":
             events.append(EventRecord(order, stamp, int(msg.event_id), int(msg.effective_step), float(msg.du_nd),
                                       float(msg.dw_nd), float(msg.dq_nd), float(msg.dtheta_rad), str(msg.description)))
@@ -131,8 +130,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
                          np.array(cols["step"], dtype=np.int64), np.array(cols["wb"], dtype=np.int64),
                          np.array(cols["phase"], dtype=float), np.array(cols["x"], dtype=float).reshape(-1, 4),
                          np.array(cols["t"], dtype=float), tuple(cols["status"]),
-                         np.array(cols["dx"], dtype=float).reshape(-1, 4)
-                         if cols["dx"] and len(cols["dx"]) == len(cols["step"]) else None)
+                         np.array(cols["dx"], dtype=float).reshape(-1, 4))
     topics = {t: {"type": i.type_name, "messages": i.message_count} for t, i in sorted(bag.topics.items())}
     return BagStreams(str(path), states, tuple(events), tuple(identified), tuple(derivatives), topics), bag
 

@@ -53,12 +53,6 @@ def to_nd(states: np.ndarray, scales) -> np.ndarray:
     return s[..., :4] * f
 
 
-def nd_to_si_delta(delta_nd: np.ndarray, scales) -> np.ndarray:
-    """(..., 4) non-dimensional deviations -> (..., 4) SI (u, w, q, theta)."""
-    f = np.array([scales.velocity_m_s, scales.velocity_m_s, 1.0 / scales.time_s, 1.0])
-    return np.asarray(delta_nd, dtype=float) * f
-
-
 @dataclass(frozen=True)
 class SimulationResult:
     """One trajectory.  ``states`` (K+1, 6) SI at the step times ``times_s``; ``loads`` (K+1, 3)

@@ -145,9 +145,6 @@ class BagWriter:
     def bytes_written(self) -> int:
         return self._file.bytes_written
 
-    def has_topic(self, topic: str) -> bool:
-        return topic in self._channels
-
     def add_topic(self, topic: str, type_name: str, definition: str, qos_yaml: str,
                   extra_metadata: dict[str, str] | None = None) -> int:
         """Register a topic (and its type's schema, once per type); returns the channel id."""

@@ -7,17 +7,14 @@ What it does with the streams of one run (``/insect/body_state``, ``/insect/dist
 
 * **Replays the estimator.** The estimator node's pure core,
   :class:`insect_stability.online_estimator.OnlineEstimator`, is fed the body states and events
-  in the bag's order exactly as the node does (a state is added if its status is ``ok``; an
+  in the bag's order exactly as the node does (every state's deviation from the orbit; an
   estimate is made after each phase-0 state once an event was seen), for both methods
   (``stroboscopic``, ``equation_error``). Each offline estimate of the method the live
   estimator ran is paired with the live report of the same header stamp: same code and same
   data must give the same A and eigenvalues (measured: identical to the last bit).
 * **Reconstructs the disturbance responses.** A segment runs from one event's effective step to
   the next event's. The deviation from the periodic (trim) orbit is the BodyState's
-  ``du_nd``... fields; for a bag without them the orbit is identified from the data: for each
-  phase j of the wingbeat, the states at that phase obey x_{k+1} = Phi_j x_k + b_j (the
-  stroboscopic map of that phase), so the orbit point is x*_j = (I - Phi_j)^-1 b_j and
-  δx(t) = x(t) - x*(phase(t)).
+  ``du_nd``... fields (the dynamics node's own, against the orbit it integrates).
 * **Linear-model predictions.** From the segment's first phase-0 sample δx_0 (the sample at the
   event step, or the first phase-0 step after it): δx(t) = expm(A t) δx_0 for A from the
   derivatives, and for each identified A; the mismatch at the phase-0 samples is reported
@@ -66,8 +63,8 @@ class StateStream:
     time_nd: np.ndarray          # (N,)
     status: tuple                # (N,) str
     #: (N, 4) BodyState du_nd, dw_nd, dq_nd, dtheta_rad (the dynamics node's own deviation from
-    #: the periodic orbit) if the bag's BodyState has those fields, else None
-    dx_nd: np.ndarray | None = None
+    #: the periodic orbit)
+    dx_nd: np.ndarray
 
     def __len__(self) -> int:
         return int(self.step.shape[0])
@@ -180,7 +177,6 @@ class BagAnalysis:
     derivatives: EigenAnalysis | None
     derivatives_source: str
     live: LiveComparison | None
-    orbit_nd: np.ndarray                  # (spw, 4) periodic orbit per phase step
     segments: tuple
     paper_table4: dict | None
     topics: dict
@@ -218,29 +214,21 @@ def infer_steps_per_wingbeat(states: StateStream) -> int:
 
 
 def _replay(streams: BagStreams, estimator: OnlineEstimator, spw: int, every_wingbeat: bool):
-    """Feed the estimator as the node does; (stamp_ns, estimate) of each estimate it made.
-
-    What the node feeds follows the BodyState it receives: the deviation from the periodic orbit
-    (``du_nd``, ``dw_nd``, ``dq_nd``, ``dtheta_rad``) where the message has it, else the state
-    (``u_nd``, ``w_nd``, ``q_nd``, ``theta_rad``) of the states whose status is ``ok``."""
+    """Feed the estimator as the node does (the deviation from the periodic orbit of every body
+    state, ``du_nd``, ``dw_nd``, ``dq_nd``, ``dtheta_rad``, and the events); (stamp_ns, estimate)
+    of each estimate it made."""
     st = streams.states
     merged = [(int(o), 0, i) for i, o in enumerate(st.order)]
     merged += [(e.order, 1, e) for e in streams.events]
     merged.sort(key=lambda t: t[0])
     out = []
-    deviation = st.dx_nd is not None
     for _order, kind, item in merged:
         if kind == 1:
             estimator.add_event(item.effective_step)
             continue
         i = item
         step = int(st.step[i])
-        if deviation:
-            # BodyState with du_nd...: the node feeds the deviation from the orbit, every status
-            estimator.add_state(step, st.dx_nd[i])
-        elif st.status[i] == STATUS_OK:
-            # older BodyState: the node fed (u_nd, w_nd, q_nd, theta_rad) of the "ok" states
-            estimator.add_state(step, st.x_nd[i])
+        estimator.add_state(step, st.dx_nd[i])
         if not every_wingbeat or step % spw != 0 or estimator.n_events == 0:
             continue
         est = estimator.estimate()
@@ -308,38 +296,6 @@ def _segment_bounds(streams: BagStreams) -> list[tuple[EventRecord, int, int | N
     return out
 
 
-def periodic_orbit(streams: BagStreams, spw: int) -> np.ndarray:
-    """(spw, 4): the orbit point x*_j of each phase step j, from a stroboscopic-map fit of the
-    states at that phase over all segments (NaN where the data do not determine it)."""
-    st = streams.states
-    ok = np.array([s == STATUS_OK for s in st.status])
-    index = {int(s): i for i, s in enumerate(st.step) if ok[i]}
-    orbit = np.full((spw, 4), np.nan)
-    bounds = _segment_bounds(streams)
-    for j in range(spw):
-        x0, x1 = [], []
-        for _e, start, stop in bounds:
-            s = start + ((j - start) % spw)
-            while (stop is None or s + spw < stop) and s in index and s + spw in index:
-                x0.append(st.x_nd[index[s]])
-                x1.append(st.x_nd[index[s + spw]])
-                s += spw
-        if len(x0) < 6:
-            continue
-        x0a, x1a = np.array(x0), np.array(x1)
-        reg = np.hstack([x0a, np.ones((x0a.shape[0], 1))])
-        scale = np.max(np.abs(reg), axis=0)
-        if np.any(scale == 0):
-            continue
-        sol, *_ = np.linalg.lstsq(reg / scale, x1a, rcond=None)
-        m = (sol / scale[:, None]).T
-        try:
-            orbit[j] = np.linalg.solve(np.eye(4) - m[:, :4], m[:, 4])
-        except np.linalg.LinAlgError:
-            pass
-    return orbit
-
-
 def _propagate(a: np.ndarray, x0: np.ndarray, t_end: float, period_nd: float, per_wingbeat: int = 16):
     dt = period_nd / per_wingbeat
     n = int(math.ceil(t_end / dt)) + 1
@@ -351,7 +307,7 @@ def _propagate(a: np.ndarray, x0: np.ndarray, t_end: float, period_nd: float, pe
     return np.arange(n) * dt, out
 
 
-def _segments(streams: BagStreams, orbit: np.ndarray, spw: int, period_nd: float, models: dict) -> tuple:
+def _segments(streams: BagStreams, spw: int, period_nd: float, models: dict) -> tuple:
     st = streams.states
     order = np.argsort(st.step, kind="stable")
     steps_sorted = st.step[order]
@@ -365,7 +321,7 @@ def _segments(streams: BagStreams, orbit: np.ndarray, spw: int, period_nd: float
             continue
         steps = st.step[sel]
         t_nd = (steps - start) * dt_nd
-        dx = st.dx_nd[sel] if st.dx_nd is not None else st.x_nd[sel] - orbit[steps % spw]
+        dx = st.dx_nd[sel]
         strobe = np.nonzero(steps % spw == 0)[0]
         preds = []
         if strobe.size >= 2 and np.all(np.isfinite(dx[strobe[0]])):
@@ -436,15 +392,13 @@ def analyse_bag(streams: BagStreams, insect: InsectParams, insect_source: str = 
         if method in replays:
             live = _compare([r for r in streams.identified if r.method == method], replays[method], scales, method)
             break
-    orbit = periodic_orbit(streams, spw)
-    if st.dx_nd is not None:
-        notes.append("responses: the deviation from the periodic orbit recorded in BodyState (du_nd, ...)")
+    notes.append("responses: the deviation from the periodic orbit recorded in BodyState (du_nd, ...)")
     models = {}
     if derivatives is not None:
         models["derivatives"] = derivatives.system_matrix_nd
     for method, eig in identified.items():
         models[f"identified ({method})"] = eig.system_matrix_nd
-    segments = _segments(streams, orbit, spw, period_nd, models)
+    segments = _segments(streams, spw, period_nd, models)
     paper = None
     key = insect.name if insect.name in PAPER_INSECTS else None
     if key:
@@ -452,7 +406,7 @@ def analyse_bag(streams: BagStreams, insect: InsectParams, insect_source: str = 
         paper = paper_values(key).get("table4")
     wingbeats = float((int(np.max(st.step)) - int(np.min(st.step))) / spw)
     return BagAnalysis(streams.path, insect, insect_source, scales, spw, period_nd, wingbeats, estimates,
-                       identified, derivatives, dsource, live, orbit, segments, paper, dict(streams.topics),
+                       identified, derivatives, dsource, live, segments, paper, dict(streams.topics),
                        tuple(notes))
 
 
