@@ -1,5 +1,6 @@
-"""The per-insect ROS parameter files: every parameter they set is one the nodes declare, with
-a value the node accepts (nodes built in-process from the file's values)."""
+"""The ROS parameter file of the graph (one for every insect, the insect is a parameter): every
+parameter it sets is one the nodes declare, with a value the node accepts (nodes built
+in-process from the file's values)."""
 
 from pathlib import Path
 
@@ -11,11 +12,20 @@ from insect_aero.insects import BUILTIN_INSECTS, load_insect
 CONFIG = Path(__file__).resolve().parents[1] / "src" / "insect_sim" / "config"
 
 
+LAUNCH = CONFIG.parent / "launch" / "hover.launch.py"
+
+
+def test_one_parameter_file_and_the_insect_is_an_argument():
+    assert sorted(p.name for p in CONFIG.glob("*.yaml")) == ["hover.yaml"]
+    data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
+    assert data["/**"]["ros__parameters"]["insect"] == "hoverfly"
+    # the launch file gives every node the file and then the insect argument (which wins)
+    assert '"hover.yaml"' in LAUNCH.read_text() and '[params, {"insect": insect}]' in LAUNCH.read_text()
+
+
 @pytest.mark.parametrize("insect", BUILTIN_INSECTS)
-def test_each_insect_has_a_parameter_file_naming_it(insect):
-    data = yaml.safe_load((CONFIG / f"{insect}.yaml").read_text())
-    assert data["/**"]["ros__parameters"]["insect"] == insect
-    load_insect(insect)
+def test_every_builtin_insect_is_a_valid_insect_argument(insect):
+    assert load_insect(insect).name == insect
 
 
 def test_file_parameters_are_declared_by_the_nodes(ros_context):
@@ -26,7 +36,7 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
     from insect_sim.nodes.kinematics_node import KinematicsNode
     from insect_sim.nodes.estimator_node import EstimatorNode
 
-    data = yaml.safe_load((CONFIG / "hoverfly.yaml").read_text())
+    data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
     common = data["/**"]["ros__parameters"]
     for cls, name in ((KinematicsNode, "wing_kinematics"), (AeroNode, "aero"),
                       (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics")):

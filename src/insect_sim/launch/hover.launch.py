@@ -13,11 +13,13 @@ from launch_ros.substitutions import FindPackageShare
 
 def generate_launch_description():
     insect = LaunchConfiguration("insect")
-    params = PathJoinSubstitution([FindPackageShare("insect_sim"), "config", [insect, ".yaml"]])
+    # one parameter file for every insect; the insect argument overrides its "insect"
+    params = PathJoinSubstitution([FindPackageShare("insect_sim"), "config", "hover.yaml"])
     common = [params, {"insect": insect}]
     return LaunchDescription([
         DeclareLaunchArgument("insect", default_value="hoverfly",
-                              description="hoverfly, dronefly, cranefly, hawkmoth or bumblebee"),
+                              description="hoverfly, dronefly, cranefly, hawkmoth, bumblebee or the "
+                                          "path of an insect YAML file"),
         Node(package="insect_sim", executable="kinematics_node", name="wing_kinematics", parameters=common),
         Node(package="insect_sim", executable="aero_node", name="aero", parameters=common),
         Node(package="insect_sim", executable="estimator_node", name="stability_estimator",

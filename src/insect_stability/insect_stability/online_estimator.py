@@ -32,6 +32,10 @@ from .identification import (IdentificationError, identify_equation_error, ident
 METHODS = ("stroboscopic", "equation_error")
 #: identification range: |du+|, |dw+|, |dq+| below this; |dtheta| below 2.5 times it (rad)
 DEFAULT_RANGE_ND = 0.02
+#: the defaults of :class:`OnlineEstimator` (the estimator node's parameters take them too)
+DEFAULT_METHOD = "stroboscopic"
+DEFAULT_MIN_EVENTS = 4
+DEFAULT_TOLERANCE = 0.01
 THETA_RANGE_FACTOR = 2.5
 
 
@@ -48,8 +52,8 @@ class OnlineEstimate:
 
 
 class OnlineEstimator:
-    def __init__(self, steps_per_wingbeat: int, period_nd: float, method: str = "stroboscopic",
-                 min_events: int = 4, tolerance: float = 0.01, window: int = 5,
+    def __init__(self, steps_per_wingbeat: int, period_nd: float, method: str = DEFAULT_METHOD,
+                 min_events: int = DEFAULT_MIN_EVENTS, tolerance: float = DEFAULT_TOLERANCE, window: int = 5,
                  max_relative_residual: float = 1e-2, range_nd: float = DEFAULT_RANGE_ND,
                  min_segment_samples: int = 3):
         if method not in METHODS:

@@ -28,12 +28,9 @@ import json
 import sys
 from pathlib import Path
 
-PROG = "insect-hover analyze-bag"
+from insect_sim.graph.contract import TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE
 
-STATE_TOPIC = "/insect/body_state"
-EVENTS_TOPIC = "/insect/disturbance_events"
-IDENTIFIED_TOPIC = "/insect/stability/identified"
-DERIVATIVES_TOPIC = "/insect/stability/derivatives"
+PROG = "insect-hover analyze-bag"
 
 TYPES = {
     "state": "insect_msgs/msg/BodyState",
@@ -52,10 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override the insect named in the bag (built-in name or YAML file)")
     parser.add_argument("--steps-per-wingbeat", type=int, default=None,
                         help="override the steps per wingbeat inferred from the body states")
-    parser.add_argument("--state-topic", default=STATE_TOPIC, help=f"(default {STATE_TOPIC})")
-    parser.add_argument("--events-topic", default=EVENTS_TOPIC, help=f"(default {EVENTS_TOPIC})")
-    parser.add_argument("--identified-topic", default=IDENTIFIED_TOPIC, help=f"(default {IDENTIFIED_TOPIC})")
-    parser.add_argument("--derivatives-topic", default=DERIVATIVES_TOPIC, help=f"(default {DERIVATIVES_TOPIC})")
+    parser.add_argument("--state-topic", default=TOPIC_STATE, help=f"(default {TOPIC_STATE})")
+    parser.add_argument("--events-topic", default=TOPIC_EVENTS, help=f"(default {TOPIC_EVENTS})")
+    parser.add_argument("--identified-topic", default=TOPIC_IDENTIFIED, help=f"(default {TOPIC_IDENTIFIED})")
+    parser.add_argument("--derivatives-topic", default=TOPIC_DERIVATIVE_MODES, help=f"(default {TOPIC_DERIVATIVE_MODES})")
     parser.add_argument("--recover", action="store_true",
                         help="read the complete chunks of an unfinalised (truncated) bag")
     parser.add_argument("--no-plots", action="store_true", help="with --out: write the JSON only")
@@ -63,8 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 # ------------------------------------------------------------------------------ reading
 
-def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, identified_topic=IDENTIFIED_TOPIC,
-                 derivatives_topic=DERIVATIVES_TOPIC, allow_unfinalised: bool = False):
+def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, identified_topic=TOPIC_IDENTIFIED,
+                 derivatives_topic=TOPIC_DERIVATIVE_MODES, allow_unfinalised: bool = False):
     """Open and validate the bag, decode its four streams; :class:`BagStreams`.
 
     Raises :class:`insect_sim.recording.bag_io.BagError` for a bad file, a missing required
@@ -82,7 +79,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
     for role, topic in (("identified", identified_topic), ("derivatives", derivatives_topic)):
         if topic in bag.topics:
             wanted[role] = topic
-        elif topic not in (IDENTIFIED_TOPIC, DERIVATIVES_TOPIC):   # named explicitly: must exist
+        elif topic not in (TOPIC_IDENTIFIED, TOPIC_DERIVATIVE_MODES):   # named explicitly: must exist
             bag.check_topics([topic])
     decoders, role_of = {}, {}
     for role, topic in wanted.items():
@@ -147,7 +144,7 @@ def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=F
         name = streams.insect_name
         if not name:
             raise InsectParameterError(f"{path}: the bag names no insect (no StabilityReport on "
-                                       f"{DERIVATIVES_TOPIC} or {IDENTIFIED_TOPIC}): give --insect")
+                                       f"{TOPIC_DERIVATIVE_MODES} or {TOPIC_IDENTIFIED}): give --insect")
         try:
             params = load_insect(name)
         except InsectParameterError as exc:

@@ -1,9 +1,15 @@
 """The graph contract: topic and service names, QoS and message field tables shared by every
-node of the hover graph, the recorder, the player and the tools (docs/node_graph.md)."""
+node of the hover graph, the recorder, the player and the tools (docs/node_graph.md).
+
+The names import without rclpy (the offline tools read bags with them); the QoS profiles are
+built from rclpy on first use.
+"""
 
 from __future__ import annotations
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+#: the defaults every node and the launcher share (node parameters ``insect``, ``steps_per_wingbeat``)
+DEFAULT_INSECT = "hoverfly"
+DEFAULT_STEPS_PER_WINGBEAT = 64
 
 NAMESPACE = "/insect"
 TOPIC_CLOCK = "/clock"
@@ -27,10 +33,27 @@ WING_STATE_FIELDS = (("stroke_rad", "stroke"), ("stroke_rate_rad_s", "stroke_rat
                      ("deviation_accel_rad_s2", "deviation_accel"),
                      ("angle_of_attack_rad", "angle_of_attack"))
 
-#: Lock-step traffic: reliable, keep-all (a reliable keep-last writer may overwrite samples a
-#: slow reader - e.g. the recorder - has not acknowledged; keep-all makes the writer wait).
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-#: Reports that a late subscriber should still get (the latest derivative-based modes).
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _qos_profiles() -> dict:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return {
+        # Lock-step traffic: reliable, keep-all (a reliable keep-last writer may overwrite
+        # samples a slow reader - e.g. the recorder - has not acknowledged; keep-all makes the
+        # writer wait).
+        "LOCKSTEP_QOS": QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                                   reliability=ReliabilityPolicy.RELIABLE,
+                                   durability=DurabilityPolicy.VOLATILE),
+        # Reports that a late subscriber should still get (the latest derivative-based modes).
+        "LATCHED_QOS": QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                                  reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    }
+
+
+def __getattr__(name: str):
+    """``LOCKSTEP_QOS`` and ``LATCHED_QOS``, built once on first access (PEP 562)."""
+    if name in ("LOCKSTEP_QOS", "LATCHED_QOS"):
+        globals().update(_qos_profiles())
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -19,6 +19,10 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 
+from insect_sim.dynamics.coupling import DEFAULT_LOAD_MODE
+from insect_sim.graph.contract import DEFAULT_STEPS_PER_WINGBEAT
+from insect_stability.online_estimator import DEFAULT_METHOD
+
 
 @dataclass(frozen=True)
 class NodeSpec:
@@ -192,10 +196,10 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
     return script
 
 
-def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, script=None,
-                record: str | None = None, overwrite: bool = False, estimator: bool = True,
-                load_mode: str = "midpoint", estimator_method: str = "stroboscopic",
-                step_timeout_s: float = 10.0, extra_state_subscribers: int = 0) -> list[NodeSpec]:
+def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEAT, max_steps: int = 0,
+                script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
+                load_mode: str = DEFAULT_LOAD_MODE, estimator_method: str = DEFAULT_METHOD,
+                step_timeout_s: float | None = None, extra_state_subscribers: int = 0) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
@@ -217,8 +221,9 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
     dyn = {**sim, "max_steps": max_steps,
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
-           "min_recorders": rec,
-           "step_timeout_s": step_timeout_s}
+           "min_recorders": rec}
+    if step_timeout_s is not None:          # else the node's default
+        dyn["step_timeout_s"] = step_timeout_s
     if script:
         dyn["disturbance_script"] = json.dumps(script)
     specs.append(NodeSpec("dynamics", node_command("insect_sim.nodes.dynamics_node", dyn), ends_run=True))

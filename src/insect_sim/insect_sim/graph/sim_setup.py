@@ -12,6 +12,7 @@ from insect_stability.trim import TrimResult, solve_trim
 
 from insect_sim.dynamics.coupling import DEFAULT_LOAD_MODE, LOAD_MODES
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
+from insect_sim.graph.contract import DEFAULT_INSECT, DEFAULT_STEPS_PER_WINGBEAT
 
 
 @dataclass(frozen=True)
@@ -39,13 +40,22 @@ def declare_simulation_parameters(node) -> SimulationSetup:
 
     Invalid values raise (the node does not start) with a message naming the parameter.
     """
-    insect = node.declare_parameter("insect", "hoverfly", ParameterDescriptor(
-        description="built-in insect (hoverfly, dronefly, cranefly, hawkmoth, bumblebee) or path "
-                    "of an insect YAML file", read_only=True)).value
-    steps = node.declare_parameter("steps_per_wingbeat", 64, ParameterDescriptor(
-        description="lock-step steps per wingbeat", read_only=True,
-        integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
+    insect = declare_insect(node)
+    steps = declare_steps_per_wingbeat(node)
     mode = node.declare_parameter("load_mode", DEFAULT_LOAD_MODE, ParameterDescriptor(
         description=f"kinematics sample time of the held loads: one of {LOAD_MODES}", read_only=True)).value
     return build_setup(insect, steps, mode)
 
+
+def declare_insect(node) -> str:
+    """Declare the read-only ``insect`` parameter (every node of the graph has it)."""
+    return node.declare_parameter("insect", DEFAULT_INSECT, ParameterDescriptor(
+        description="built-in insect (hoverfly, dronefly, cranefly, hawkmoth, bumblebee) or path "
+                    "of an insect YAML file", read_only=True)).value
+
+
+def declare_steps_per_wingbeat(node) -> int:
+    """Declare the read-only ``steps_per_wingbeat`` parameter (the lock-step time step)."""
+    return node.declare_parameter("steps_per_wingbeat", DEFAULT_STEPS_PER_WINGBEAT, ParameterDescriptor(
+        description="lock-step steps per wingbeat", read_only=True,
+        integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value

@@ -25,6 +25,7 @@ from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOA
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.sim_setup import declare_insect
 
 
 #: phases whose geometry is kept (a wingbeat has steps_per_wingbeat of them)
@@ -50,9 +51,7 @@ def fill_wing_loads(out: WingLoads, b: WingLoadBreakdown) -> WingLoads:
 class AeroNode(Node):
     def __init__(self, **kwargs):
         super().__init__("aero", **kwargs)
-        insect_name = self.declare_parameter(
-            "insect", "hoverfly", ParameterDescriptor(
-                description="built-in insect name or path of an insect YAML file", read_only=True)).value
+        insect_name = declare_insect(self)
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",

@@ -50,6 +50,8 @@ from insect_sim.graph.sim_setup import declare_simulation_parameters
 EXIT_DONE = 0
 EXIT_STALLED = 3
 EXIT_NOT_MATCHED = 4
+#: wall time to wait for a step's loads before reporting the node that stopped answering
+STEP_TIMEOUT_S = 10.0
 
 
 def _float_param(node, name, default, low, high, description):
@@ -93,7 +95,7 @@ class DynamicsNode(Node):
         self.setup = declare_simulation_parameters(self)
         s = self.setup
         self._max_steps = _int_param(self, "max_steps", 0, 0, 2**62, "stop after this many steps (0: run until stopped)")
-        self._timeout_s = _float_param(self, "step_timeout_s", 5.0, 0.1, 3600.0,
+        self._timeout_s = _float_param(self, "step_timeout_s", STEP_TIMEOUT_S, 0.1, 3600.0,
                                        "wall time to wait for the loads of a step before reporting the aero node")
         self._startup_timeout_s = _float_param(self, "startup_timeout_s", 60.0, 1.0, 3600.0,
                                                "wall time to wait for the graph to be matched")
@@ -109,10 +111,13 @@ class DynamicsNode(Node):
                                          "recorders to wait for on the standard topics (odom, tf)")
         self._std_every = _int_param(self, "standard_topics_every_n_steps", 4, 0, 1_000_000,
                                      "publish Odometry/TF/Wrench every n steps (0: never)")
+        limits = DisturbanceLimits()
         self._limits = DisturbanceLimits(
-            _float_param(self, "max_velocity_disturbance_nd", 0.05, 0.0, 1.0, "largest |du|, |dw| accepted (U)"),
-            _float_param(self, "max_rate_disturbance_nd", 0.05, 0.0, 2.0, "largest |dq| accepted (U/c)"),
-            _float_param(self, "max_pitch_disturbance_rad", 0.2, 0.0, 1.5, "largest |dtheta| accepted (rad)"))
+            _float_param(self, "max_velocity_disturbance_nd", limits.velocity_nd, 0.0, 1.0,
+                         "largest |du|, |dw| accepted (U)"),
+            _float_param(self, "max_rate_disturbance_nd", limits.rate_nd, 0.0, 2.0, "largest |dq| accepted (U/c)"),
+            _float_param(self, "max_pitch_disturbance_rad", limits.pitch_rad, 0.0, 1.5,
+                         "largest |dtheta| accepted (rad)"))
         script = self.declare_parameter("disturbance_script", "", ParameterDescriptor(
             description='JSON list of {"at_step": k, "values": {"du_nd": 0.01, ...}, "description": ""}',
             read_only=True)).value

@@ -21,12 +21,14 @@ from insect_aero.insects import load_insect
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.process import run_nodes
+from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
 
 from insect_stability.derivatives import compute_derivatives
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
-from insect_stability.online_estimator import METHODS, OnlineEstimator
+from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
+                                             METHODS, OnlineEstimator)
 from insect_stability.trim import solve_trim
 
 
@@ -58,20 +60,17 @@ def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, s
 class EstimatorNode(Node):
     def __init__(self, **kwargs):
         super().__init__("stability_estimator", **kwargs)
-        insect_name = self.declare_parameter("insect", "hoverfly", ParameterDescriptor(
-            description="built-in insect name or path of an insect YAML file", read_only=True)).value
-        spw = self.declare_parameter("steps_per_wingbeat", 64, ParameterDescriptor(
-            description="lock-step steps per wingbeat (as the dynamics node)", read_only=True,
-            integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
-        method = self.declare_parameter("method", "stroboscopic", ParameterDescriptor(
+        insect_name = declare_insect(self)
+        spw = declare_steps_per_wingbeat(self)
+        method = self.declare_parameter("method", DEFAULT_METHOD, ParameterDescriptor(
             description=f"identification method: one of {METHODS}", read_only=True)).value
-        tolerance = self.declare_parameter("convergence_tolerance", 0.01, ParameterDescriptor(
+        tolerance = self.declare_parameter("convergence_tolerance", DEFAULT_TOLERANCE, ParameterDescriptor(
             description="relative eigenvalue change over the window below which the estimate is converged",
             read_only=True, floating_point_range=[FloatingPointRange(from_value=1e-6, to_value=1.0, step=0.0)])).value
-        range_nd = self.declare_parameter("identification_range_nd", 0.02, ParameterDescriptor(
+        range_nd = self.declare_parameter("identification_range_nd", DEFAULT_RANGE_ND, ParameterDescriptor(
             description="largest |du+|, |dw+|, |dq+| used in the fit (|dtheta| up to 2.5 times it)",
             read_only=True, floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=0.1, step=0.0)])).value
-        min_events = self.declare_parameter("min_events", 4, ParameterDescriptor(
+        min_events = self.declare_parameter("min_events", DEFAULT_MIN_EVENTS, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
         self._insect = load_insect(insect_name)
@@ -80,8 +79,7 @@ class EstimatorNode(Node):
         derivatives = compute_derivatives(self._insect, trim).derivatives
         self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
                                                    source="derivatives")
-        period_nd = 1.0 / (self._insect.wingbeat_frequency_hz * self._scales.time_s)
-        self._estimator = OnlineEstimator(spw, period_nd, method=method, min_events=min_events,
+        self._estimator = OnlineEstimator(spw, self._scales.wingbeat_period_nd, method=method, min_events=min_events,
                                           tolerance=tolerance, range_nd=range_nd)
         self._spw = spw
         self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)

@@ -25,11 +25,11 @@ import signal
 import sys
 import time
 
+from insect_sim.graph.contract import TOPIC_CLOCK
 from insect_sim.recording import bag_io
 from insect_sim.recording.qos import playback_qos, profiles_from_yaml
 
 NODE_NAME = 'insect_hover_player'
-CLOCK_TOPIC = '/clock'
 PUBLISHER_DEPTH = 1000
 
 
@@ -119,7 +119,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
                for t in played}
     except (ImportError, AttributeError, ValueError) as error:
         return _error(f'{path}: cannot play: {error}')
-    make_clock = clock and CLOCK_TOPIC not in played
+    make_clock = clock and TOPIC_CLOCK not in played
 
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -143,7 +143,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
         if make_clock:
             from insect_sim.recording.qos import QosValues
             clock_pub = node.create_publisher(
-                Clock, CLOCK_TOPIC, rclpy_qos(QosValues(history='keep_all',
+                Clock, TOPIC_CLOCK, rclpy_qos(QosValues(history='keep_all',
                                                         depth=PUBLISHER_DEPTH)))
         if wait_for_subscribers > 0:
             waited = wait_topics or played

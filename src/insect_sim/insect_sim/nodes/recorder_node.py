@@ -29,12 +29,12 @@ import sys
 import time
 from dataclasses import dataclass
 
+from insect_sim.graph.contract import TOPIC_CLOCK
 from insect_sim.graph.process import NodeSession, StopFlag
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 
 NODE_NAME = 'insect_hover_recorder'
-CLOCK_TOPIC = '/clock'
 #: Topics every node has; left out unless asked for with --topics.
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
@@ -181,7 +181,7 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             writer.add_topic(topic, type_name, definition, profiles_to_yaml(offered), extra)
             entry = _Topic(topic, type_name, stamp_at_start)
             self.topics[topic] = entry
-            callback = self.on_clock if topic == CLOCK_TOPIC else self._on_message(entry)
+            callback = self.on_clock if topic == TOPIC_CLOCK else self._on_message(entry)
             self.create_subscription(cls, topic, callback, rclpy_qos(recording_qos(offered)),
                                      raw=True)
             log(f'recorder: subscribed {topic} ({type_name})')
@@ -204,8 +204,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             if now is not None:
                 self.clock_ns = now
             log_time = self.clock_ns or 0
-            self.writer.write(CLOCK_TOPIC, data, log_time, log_time)
-            self.topics[CLOCK_TOPIC].count += 1
+            self.writer.write(TOPIC_CLOCK, data, log_time, log_time)
+            self.topics[TOPIC_CLOCK].count += 1
             self.last_message_monotonic = time.monotonic()
 
     return RecorderNode()

@@ -352,7 +352,7 @@ def analyse_bag(streams: BagStreams, insect: InsectParams, insect_source: str = 
         raise BagAnalysisError(f"{streams.path}: no disturbance events in the bag: no response to identify")
     spw = int(steps_per_wingbeat) if steps_per_wingbeat else infer_steps_per_wingbeat(st)
     scales = reference_scales(insect)
-    period_nd = 1.0 / (insect.wingbeat_frequency_hz * scales.time_s)   # as the estimator node
+    period_nd = scales.wingbeat_period_nd   # as the estimator node
     notes = []
     # the bag's own clock must agree with the insect: time_nd advances period_nd per wingbeat
     order = np.argsort(st.step, kind="stable")

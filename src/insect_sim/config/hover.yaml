@@ -1,10 +1,11 @@
-# ROS 2 parameters of the hover graph for the dronefly (docs/node_graph.md lists every parameter).
-# Use: ros2 run insect_sim dynamics_node --ros-args --params-file config/dronefly.yaml
-# (or: ros2 launch insect_sim hover.launch.py insect:=dronefly). For your own insect, set
-# "insect" to the path of its YAML file (format: src/insect_aero/insect_aero/data/insects/).
+# ROS 2 parameters of the hover graph, for every insect (docs/node_graph.md lists every
+# parameter; a parameter not set here has the node's default). The insect is a parameter:
+#   ros2 launch insect_sim hover.launch.py insect:=dronefly
+#   ros2 run insect_sim dynamics_node --ros-args --params-file config/hover.yaml -p insect:=dronefly
+# For your own insect, give the path of its YAML file (format: src/insect_aero/insect_aero/data/insects/).
 /**:
   ros__parameters:
-    insect: dronefly
+    insect: hoverfly
     steps_per_wingbeat: 64
 wing_kinematics:
   ros__parameters:
@@ -18,7 +19,6 @@ dynamics:
   ros__parameters:
     load_mode: midpoint
     max_steps: 0
-    step_timeout_s: 10.0
     min_state_subscribers: 2
     min_clock_subscribers: 1
     min_other_subscribers: 1
