@@ -48,8 +48,8 @@ def mean_coefficients(model: WingModel, kin: WingKinematicsParams, scales: Refer
     """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q)."""
     angles = wing_angles(kin, sample_times(kin, n_phase))
     frames = wing_frames(angles, kin.stroke_plane_angle_rad)
-    body = BodyMotion(u_m_s=u_nd * scales.velocity_m_s, w_m_s=w_nd * scales.velocity_m_s,
-                      q_rad_s=q_nd / scales.time_s)
+    body = BodyMotion(u_m_s=scales.velocity_si(u_nd), w_m_s=scales.velocity_si(w_nd),
+                      q_rad_s=scales.rate_si(q_nd))
     total = both_wing_loads(model, angles, body, frames).total
     f = total.force_n.mean(axis=0)
     m = total.moment_nm.mean(axis=0)

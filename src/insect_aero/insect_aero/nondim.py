@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .insects import InsectParams
 
 
@@ -30,6 +32,42 @@ class ReferenceScales:
     def wingbeat_period_nd(self) -> float:
         """Wingbeat period in units of c/U."""
         return 1.0 / (self.wingbeat_frequency_hz * self.time_s)
+
+    # SI <-> non-dimensional values of the body state (scalars or arrays)
+    def velocity_nd(self, velocity_m_s):
+        """A velocity in m/s in units of U."""
+        return velocity_m_s / self.velocity_m_s
+
+    def velocity_si(self, velocity_nd):
+        """A velocity in units of U in m/s."""
+        return velocity_nd * self.velocity_m_s
+
+    def rate_nd(self, rate_rad_s):
+        """A pitch rate in rad/s in units of U/c."""
+        return rate_rad_s * self.time_s
+
+    def rate_si(self, rate_nd):
+        """A pitch rate in units of U/c in rad/s."""
+        return rate_nd / self.time_s
+
+    def length_nd(self, length_m):
+        """A length in m in units of c."""
+        return length_m / self.chord_m
+
+    def time_nd(self, time_s):
+        """A time in s in units of c/U."""
+        return time_s / self.time_s
+
+    def state_to_nd(self, states) -> np.ndarray:
+        """(..., >= 4) SI body states (u, w, q, theta, ...) -> (..., 4) (u+, w+, q+, theta),
+        with one multiplication by the reciprocal scales for whole arrays."""
+        s = np.asarray(states, dtype=float)
+        return s[..., :4] * np.array([1.0 / self.velocity_m_s, 1.0 / self.velocity_m_s, self.time_s, 1.0])
+
+    def state_to_si(self, states_nd) -> np.ndarray:
+        """(..., 4) (u+, w+, q+, theta) -> (..., 4) SI (u, w, q, theta), one multiplication."""
+        return np.asarray(states_nd, dtype=float) * np.array([self.velocity_m_s, self.velocity_m_s,
+                                                               1.0 / self.time_s, 1.0])
 
     def uc_to_per_s(self, rate_uc: complex) -> complex:
         return rate_uc / self.time_s

@@ -96,8 +96,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_csv(path: str, res, sc) -> None:
-    nd = np.column_stack([res.states[:, 0] / sc.velocity_m_s, res.states[:, 1] / sc.velocity_m_s,
-                          res.states[:, 2] * sc.time_s])
+    nd = np.column_stack([sc.velocity_nd(res.states[:, 0]), sc.velocity_nd(res.states[:, 1]),
+                          sc.rate_nd(res.states[:, 2])])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["step", "t_s", "phase", "u_m_s", "w_m_s", "q_rad_s", "theta_rad", "x_m", "z_m",

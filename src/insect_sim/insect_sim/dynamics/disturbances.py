@@ -71,9 +71,9 @@ def apply_disturbance(system: BodyWingSystem, state, t_s: float, du_nd: float = 
     if not np.all(np.isfinite(y)):
         raise DisturbanceError("state is not finite")
     sc = system.scales
-    y[0] += vals["du_nd"] * sc.velocity_m_s
-    y[1] += vals["dw_nd"] * sc.velocity_m_s
-    y[2] += vals["dq_nd"] / sc.time_s
+    y[0] += sc.velocity_si(vals["du_nd"])
+    y[1] += sc.velocity_si(vals["dw_nd"])
+    y[2] += sc.rate_si(vals["dq_nd"])
     y[3] += vals["dtheta_rad"]
     j = np.array([vals["impulse_x_n_s"], vals["impulse_z_n_s"], vals["impulse_m_n_m_s"]])
     if np.any(j != 0.0):

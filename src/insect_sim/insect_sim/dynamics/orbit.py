@@ -66,10 +66,9 @@ def find_periodic_orbit(system: BodyWingSystem, scheme: str = "coupled",
                         max_iter: int = 12, fd_step_nd: float = 1e-6,
                         y0_guess_nd: np.ndarray | None = None) -> PeriodicOrbit:
     sc = system.scales
-    f = np.array([sc.velocity_m_s, sc.velocity_m_s, 1.0 / sc.time_s, 1.0])   # nd -> SI
 
     def to_state(x_nd):
-        return np.concatenate([x_nd * f, [0.0, 0.0]])
+        return np.concatenate([sc.state_to_si(x_nd), [0.0, 0.0]])
 
     x = np.zeros(4) if y0_guess_nd is None else np.asarray(y0_guess_nd, float).copy()
     eye = np.eye(4)

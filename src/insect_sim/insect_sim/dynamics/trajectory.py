@@ -48,9 +48,7 @@ DEFAULT_LIMITS = StatusLimits()
 
 def to_nd(states: np.ndarray, scales) -> np.ndarray:
     """(..., 6) SI states -> (..., 4) non-dimensional (u+, w+, q+, theta)."""
-    s = np.asarray(states, dtype=float)
-    f = np.array([1.0 / scales.velocity_m_s, 1.0 / scales.velocity_m_s, scales.time_s, 1.0])
-    return s[..., :4] * f
+    return scales.state_to_nd(states)
 
 
 @dataclass(frozen=True)

@@ -256,9 +256,9 @@ class DynamicsNode(Node):
         msg = BodyState(step_index=self._k, wingbeat_index=self._k // s.system.steps_per_wingbeat,
                         phase=(self._k % s.system.steps_per_wingbeat) / s.system.steps_per_wingbeat,
                         u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]), theta_rad=float(y[3]),
-                        x_m=float(y[4]), z_m=float(y[5]), u_nd=float(y[0]) / sc.velocity_m_s,
-                        w_nd=float(y[1]) / sc.velocity_m_s, q_nd=float(y[2]) * sc.time_s,
-                        x_nd=float(y[4]) / sc.chord_m, z_nd=float(y[5]) / sc.chord_m, time_nd=t / sc.time_s,
+                        x_m=float(y[4]), z_m=float(y[5]), u_nd=sc.velocity_nd(float(y[0])),
+                        w_nd=sc.velocity_nd(float(y[1])), q_nd=sc.rate_nd(float(y[2])),
+                        x_nd=sc.length_nd(float(y[4])), z_nd=sc.length_nd(float(y[5])), time_nd=sc.time_nd(t),
                         status=self._status)
         msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad = dev.tolist()
         msg.header.stamp = stamp
