@@ -19,8 +19,9 @@ Names and finiteness are checked by :func:`insect_sim.dynamics.disturbances.chec
 of that the request must be well formed (as many values as names, no repeats) and the change it
 causes, computed exactly with :func:`insect_sim.dynamics.disturbances.apply_disturbance` (an impulse acts
 through the body + wing mass matrix), must stay inside the linear range set by
-:class:`DisturbanceLimits`. A rejected request raises :class:`DisturbanceRejected` whose message
-says why; nothing is changed.
+:class:`DisturbanceLimits`. A rejected request raises
+:class:`~insect_sim.dynamics.disturbances.DisturbanceError` (the one error type of every
+disturbance parser) whose message says why; nothing is changed.
 """
 
 from __future__ import annotations
@@ -33,10 +34,6 @@ from insect_sim.dynamics.disturbances import DISTURBANCE_NAMES, DisturbanceError
 from insect_sim.dynamics.body_wing import BodyWingSystem
 
 KNOWN_FIELDS = DISTURBANCE_NAMES + ("reset_to_trim",)
-
-
-class DisturbanceRejected(ValueError):
-    """A disturbance request was refused; the message names the field and the reason."""
 
 
 @dataclass(frozen=True)
@@ -64,24 +61,26 @@ class DisturbanceRequest:
 def parse_request(names, values, limits: DisturbanceLimits, system: BodyWingSystem, t_s: float,
                   description: str = "") -> DisturbanceRequest:
     """Validate (names, values) for a step at time ``t_s``; return the request or raise
-    :class:`DisturbanceRejected`."""
+    :class:`DisturbanceError`."""
     names = [str(n) for n in names]
     values = list(values)
     if len(names) != len(values):
-        raise DisturbanceRejected(f"{len(names)} names but {len(values)} values")
+        raise DisturbanceError(f"{len(names)} names but {len(values)} values")
     if not names:
-        raise DisturbanceRejected(f"empty request: give at least one of {', '.join(KNOWN_FIELDS)}")
+        raise DisturbanceError(f"empty request: give at least one of {', '.join(KNOWN_FIELDS)}")
     if len(set(names)) != len(names):
-        raise DisturbanceRejected(f"a field is given twice in {names}")
+        raise DisturbanceError(f"a field is given twice in {names}")
     fields = dict(zip(names, values))
     reset = fields.pop("reset_to_trim", 0.0)
     try:
         reset = float(reset)
         checked = check_disturbance(system, fields)
-    except (DisturbanceError, TypeError, ValueError) as exc:
-        raise DisturbanceRejected(str(exc)) from None
+    except DisturbanceError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise DisturbanceError(str(exc)) from None
     if reset not in (0.0, 1.0):
-        raise DisturbanceRejected(f"reset_to_trim must be 0 or 1, got {reset!r}")
+        raise DisturbanceError(f"reset_to_trim must be 0 or 1, got {reset!r}")
     change = apply_disturbance(system, np.zeros(6), t_s, **checked)
     sc = system.scales
     du, dw, dq = abs(change[0]) / sc.velocity_m_s, abs(change[1]) / sc.velocity_m_s, abs(change[2]) * sc.time_s
@@ -90,7 +89,7 @@ def parse_request(names, values, limits: DisturbanceLimits, system: BodyWingSyst
                                ("pitch-rate change |dq|", dq, limits.rate_nd),
                                ("pitch change |dtheta|", abs(change[3]), limits.pitch_rad)):
         if size > limit:
-            raise DisturbanceRejected(f"{label} = {size:.3g} exceeds the linear-range limit {limit:g} "
+            raise DisturbanceError(f"{label} = {size:.3g} exceeds the linear-range limit {limit:g} "
                                       "(parameters max_velocity_disturbance_nd, max_rate_disturbance_nd, "
                                       "max_pitch_disturbance_rad)")
     return DisturbanceRequest(**checked, reset_to_trim=bool(reset), description=description)

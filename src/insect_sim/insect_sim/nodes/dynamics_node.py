@@ -40,8 +40,8 @@ from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
 from insect_sim.dynamics.coupling import AeroSample, advance
-from insect_sim.dynamics.disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
-                                    apply_request, parse_request)
+from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, DisturbanceRequest, apply_request, parse_request
+from insect_sim.dynamics.disturbances import DisturbanceError
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
@@ -74,16 +74,16 @@ def parse_script(text: str):
     try:
         entries = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"disturbance_script is not valid JSON: {exc}") from None
+        raise DisturbanceError(f"disturbance_script is not valid JSON: {exc}") from None
     if not isinstance(entries, list):
-        raise ValueError("disturbance_script must be a JSON list")
+        raise DisturbanceError("disturbance_script must be a JSON list")
     out = []
     for i, entry in enumerate(entries):
         if not isinstance(entry, dict) or "at_step" not in entry or not isinstance(entry.get("values"), dict):
-            raise ValueError(f"disturbance_script[{i}] must be {{'at_step': int, 'values': {{...}}}}")
+            raise DisturbanceError(f"disturbance_script[{i}] must be {{'at_step': int, 'values': {{...}}}}")
         step = entry["at_step"]
         if isinstance(step, bool) or not isinstance(step, int) or step < 0:
-            raise ValueError(f"disturbance_script[{i}].at_step must be a non-negative integer")
+            raise DisturbanceError(f"disturbance_script[{i}].at_step must be a non-negative integer")
         names = list(entry["values"].keys())
         out.append((step, names, [entry["values"][n] for n in names], str(entry.get("description", ""))))
     return out
@@ -175,7 +175,7 @@ class DynamicsNode(Node):
         try:
             req = parse_request(request.names, request.values, self._limits, self.setup.system,
                                 at * self.setup.system.dt_s, request.description)
-        except DisturbanceRejected as exc:
+        except DisturbanceError as exc:
             response.accepted = False
             response.message = f"rejected: {exc}"
             return response
