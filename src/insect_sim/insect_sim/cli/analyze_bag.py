@@ -213,9 +213,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
+    from insect_sim.cli.main import run_module
+    return run_module(sys.modules[__name__], argv)
 
 
 if __name__ == "__main__":

@@ -72,6 +72,14 @@ def _top_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def run_module(module, argv: list[str] | None = None) -> int:
+    """``python -m`` entry of a subcommand module: its own parser (``module.PROG``, the first
+    paragraph of its docstring), then ``module.run``."""
+    parser = argparse.ArgumentParser(prog=module.PROG, description=module.__doc__.split('\n\n')[0])
+    module.add_arguments(parser)
+    return int(module.run(parser.parse_args(argv)))
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = _top_parser()

@@ -124,3 +124,19 @@ class NodeSession:
 
     def __exit__(self, *_exc) -> None:
         self.close()
+
+
+def command_main(prog: str, module, argv: list[str] | None = None) -> int:
+    """``main()`` of a node process that is also a command (recorder, player): ``module``'s
+    ``add_arguments`` parse the arguments without the ROS ones (``--ros-args ...``), which go to
+    ``module.run(args, ros_args=...)`` as they came."""
+    import argparse
+    import sys
+
+    from rclpy.utilities import remove_ros_args
+    argv = sys.argv if argv is None else [prog, *argv]
+    parser = argparse.ArgumentParser(prog=prog, description=module.__doc__.split('\n\n')[0],
+                                     epilog='See docs/recording.md.')
+    module.add_arguments(parser)
+    args = parser.parse_args(remove_ros_args(argv)[1:])
+    return module.run(args, ros_args=argv)

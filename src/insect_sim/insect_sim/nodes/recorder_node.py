@@ -286,13 +286,8 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from rclpy.utilities import remove_ros_args
-    argv = sys.argv if argv is None else ['recorder', *argv]
-    parser = argparse.ArgumentParser(prog='recorder', description=__doc__.split('\n\n')[0],
-                                     epilog='See docs/recording.md.')
-    add_arguments(parser)
-    args = parser.parse_args(remove_ros_args(argv)[1:])
-    return run(args, ros_args=argv)
+    from insect_sim.graph.process import command_main
+    return command_main('recorder', sys.modules[__name__], argv)
 
 
 if __name__ == '__main__':
