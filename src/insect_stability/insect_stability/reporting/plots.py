@@ -34,6 +34,15 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path) -> Path:
+    """Lay out, write (PNG, 90 dpi) and close the figure; its path."""
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def plot_segment(result: BagAnalysis, seg: Segment, path) -> Path:
     plt = _pyplot()
     per_wb = result.period_nd
@@ -51,11 +60,7 @@ def plot_segment(result: BagAnalysis, seg: Segment, path) -> Path:
     axes[-1].set_xlabel("wingbeats since the disturbance")
     axes[0].set_title(f"{result.insect.name}, {seg.label}: deviation from the periodic orbit")
     axes[0].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_eigenvalues(result: BagAnalysis, path) -> Path:
@@ -81,11 +86,7 @@ def plot_eigenvalues(result: BagAnalysis, path) -> Path:
     ax.set_title(f"{result.insect.name}: eigenvalues of the longitudinal system (U/c units)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def _paper_table5(result: BagAnalysis):
@@ -141,11 +142,7 @@ def plot_mode_shapes(result: BagAnalysis, path) -> Path:
             ax.grid(alpha=0.3, axis="y")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"{result.insect.name}: mode shapes (order δu/U, δw/U, δq c/U, δθ)")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def write_all(result: BagAnalysis, out_dir) -> dict:
