@@ -21,7 +21,7 @@ import pytest
 from insect_aero.kinematics import wing_angles
 from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
                                      TOPIC_STATE)
-from insect_sim.coupling import advance, aero_sample, kinematics_time_s
+from insect_sim.stepper import advance, aero_sample, kinematics_time_s
 from insect_sim.disturbance_requests import DisturbanceLimits, apply_request, parse_request
 from insect_sim.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph
 from insect_sim.nodes.sim_setup import build_setup

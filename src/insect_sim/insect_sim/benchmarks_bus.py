@@ -34,14 +34,14 @@ def in_process_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int)
     from insect_aero.insects import load_insect
     from insect_stability.trim import solve_trim
 
-    from .coupling import run_coupled
+    from .benchmarks_dynamics import node_function_loop
     from .dynamics import make_system
     from .periodic_orbit import find_periodic_orbit
     ins = load_insect(insect)
     system = make_system(ins, solve_trim(ins).kinematics, steps_per_wingbeat)
     y0 = find_periodic_orbit(system, scheme="coupled").samples[0]
     started = time.perf_counter()
-    run_coupled(system, y0, steps=wingbeats * steps_per_wingbeat)
+    node_function_loop(system, y0, wingbeats * steps_per_wingbeat)
     return wingbeats * steps_per_wingbeat / (time.perf_counter() - started)
 
 

@@ -1,16 +1,17 @@
 """`insect-hover bench dynamics`: wingbeats simulated per wall-second at 64 steps per wingbeat.
 
 * coupled (in-process node functions): wing_angles -> aero_sample -> advance per step (what the
-  node graph computes: the loads' geometry stage from the angles every step);
+  node graph computes: the loads' geometry stage from the angles every step; no status or record);
 * coupled, table loop: the same scheme with the phase table (inertial terms and the loads'
-  geometry stage cached per half-step phase; run_coupled_batch, B=1);
+  geometry stage cached per half-step phase; ``stepper.simulate``, one trajectory);
 * coupled, BATCHED: B independent trajectories advanced together (aggregate wingbeats/s);
-* monolithic RK4: loads in the right-hand side (4 load evaluations per step);
+* monolithic RK4: loads in the right-hand side (4 load evaluations per step; ``simulate`` with
+  strategy "monolithic");
 * plain loop: a per-step Python loop over the same physics with nothing precomputed (kinematics,
   frames, wing inertia and loads recomputed with numpy every stage), the baseline of the ratios.
 Plus the cost of one blade-element call for one sample (32 strips): right_wing_loads (frames,
 geometry and loads stages), wing_frames, the geometry stage with the frames given, the loads stage
-from a cached geometry, and one held-load RK4 step.  One core, wall time (best of repeats); printed, and as JSON with --json.
+from a cached geometry, and one held-load RK4 step (``stepper.rk4_step``).  One core, wall time (best of repeats); printed, and as JSON with --json.
 """
 from __future__ import annotations
 
@@ -22,10 +23,23 @@ import time
 import numpy as np
 
 
+def node_function_loop(system, y0, steps: int, strategy: str = "midpoint") -> np.ndarray:
+    """The per-step arithmetic of the node graph in one process: wing_angles (kinematics node)
+    -> aero_sample (aero node) -> advance (dynamics node); returns the final state."""
+    from insect_aero.kinematics import wing_angles
+    from .stepper import advance, aero_sample, kinematics_time_s
+    y = np.asarray(y0, dtype=float)
+    dt = system.dt_s
+    for k in range(steps):
+        angles = wing_angles(system.kinematics, kinematics_time_s(system, k, strategy))
+        y = advance(system, y, aero_sample(system, angles, y, breakdown=False), k * dt, dt)
+    return y
+
+
 def _plain_loop(system, y0, steps):
     """The baseline: the coupled scheme written naively (everything recomputed each stage)."""
     from .dynamics import accelerations
-    from .coupling import load_sample_time
+    from .stepper import load_sample_time
     from insect_aero.blade_element import BodyMotion, both_wing_loads
     from insect_aero.kinematics import wing_angles
     from insect_aero.wing_frames import wing_frames
@@ -57,7 +71,7 @@ def _per_call_us(system, y0, number: int = 300, repeat: int = 5) -> dict[str, fl
     from insect_aero.blade_element import (BodyMotion, body_motion_components, right_wing_load_array,
                                            right_wing_loads, wing_geometry)
     from insect_aero.kinematics import wing_angles
-    from .coupling import _rk4_held
+    from .stepper import rk4_step
     from insect_aero.wing_frames import wing_frames
     angles = wing_angles(system.kinematics, 0.37 * system.period_s)
     beta = system.model.stroke_plane_angle_rad
@@ -65,13 +79,13 @@ def _per_call_us(system, y0, number: int = 300, repeat: int = 5) -> dict[str, fl
     body = BodyMotion(y0[0:1], y0[1:2], y0[2:3])
     geom = system.aero_geometry(3)
     motion = body_motion_components(body)
-    yt = tuple(float(v) for v in y0)
+    held = (1e-5, -1e-4, 1e-9)
     cases = {
         "right_wing_loads (frames + geometry + loads)": lambda: right_wing_loads(system.model, angles, body),
         "wing_frames (insect_aero.wing_frames)": lambda: wing_frames(angles, beta),
         "geometry stage (frames given)": lambda: wing_geometry(system.model, angles, frames),
         "loads stage (cached geometry)": lambda: right_wing_load_array(system.model, geom, motion),
-        "held-load RK4 step (inertia + gravity)": lambda: _rk4_held(system, yt, 0.0, system.dt_s, 1e-5, -1e-4, 1e-9),
+        "held-load RK4 step (inertia + gravity)": lambda: rk4_step(system, 0.0, y0, system.dt_s, held),
     }
     return {name: min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
             for name, fn in cases.items()}
@@ -80,9 +94,8 @@ def _per_call_us(system, y0, number: int = 300, repeat: int = 5) -> dict[str, fl
 def bench_dynamics(args: argparse.Namespace) -> int:
     from insect_aero.insects import load_insect
     from insect_stability.trim import solve_trim
-    from .coupling import run_coupled, run_coupled_batch
     from .dynamics import make_system
-    from .integrators import run_rk4
+    from .stepper import simulate
     insect = load_insect(getattr(args, "insect", None) or "hoverfly")
     wb = float(getattr(args, "wingbeats", None) or 10.0)
     batch = int(getattr(args, "batch", None) or 64)
@@ -101,11 +114,11 @@ def bench_dynamics(args: argparse.Namespace) -> int:
 
     rows = [
         timed("plain per-step loop (baseline)", lambda: _plain_loop(system, y0, steps), wb),
-        timed("coupled, node functions", lambda: run_coupled(system, y0, steps=steps), wb),
-        timed("coupled, table loop (B=1)", lambda: run_coupled_batch(system, y0[None], steps=steps), wb),
+        timed("coupled, node functions", lambda: node_function_loop(system, y0, steps), wb),
+        timed("coupled, table loop (B=1)", lambda: simulate(system, y0, steps=steps), wb),
         timed(f"coupled, BATCHED B={batch} (aggregate)",
-              lambda: run_coupled_batch(system, np.repeat(y0[None], batch, 0), steps=steps), wb * batch),
-        timed("monolithic RK4 (B=1)", lambda: run_rk4(system, y0, steps=steps), wb),
+              lambda: simulate(system, np.repeat(y0[:, None], batch, 1), steps=steps), wb * batch),
+        timed("monolithic RK4 (B=1)", lambda: simulate(system, y0, steps=steps, strategy="monolithic"), wb),
     ]
     calls = _per_call_us(system, y0)
     base = rows[0]["wingbeats_per_s"]

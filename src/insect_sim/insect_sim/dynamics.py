@@ -254,23 +254,6 @@ def make_system(insect: InsectParams, kinematics: WingKinematicsParams,
                           insect.pitch_inertia_kg_m2, insect.gravity_m_s2, terms, angles, frames)
 
 
-def state_derivative(system: BodyWingSystem, t_s: float, y, fx, fz, my):
-    """dy/dt for one state (sequence of 6 floats) or a batch (6, B) with loads held given."""
-    return derivative_with_terms(system, system.terms_at(t_s), y, fx, fz, my)
-
-
-def derivative_with_terms(system: BodyWingSystem, terms: tuple[float, ...], y, fx, fz, my):
-    """:func:`state_derivative` with the phase terms (``system.terms_at(t)``) already looked up."""
-    u, w, q, th = y[0], y[1], y[2], y[3]
-    if isinstance(u, float):
-        c, s = math.cos(th), math.sin(th)
-    else:
-        c, s = np.cos(th), np.sin(th)
-    ud, wd, qd = accelerations(terms, system.mass_total_kg, system.gravity_m_s2,
-                               u, w, q, c, s, fx, fz, my)
-    return ud, wd, qd, q, u * c + w * s, -u * s + w * c
-
-
 def momenta(system: BodyWingSystem, t_s: float, y, about: str = "origin") -> tuple[float, float, float]:
     """Inertial linear momentum (P_x forward, P_z down) and the y angular momentum of body +
     wings about the inertial origin (``about="origin"``) or about the moving centre of mass of

@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
             insect = load_insect(name)
             print(f"identify: {insect.name} ...", file=sys.stderr)
             test = rigid_body_test(insect, args.steps_per_wingbeat, args.scheme, wingbeats=args.wingbeats,
-                                   progress=True)
+                                   progress=lambda message: print(message, file=sys.stderr))
         except (InsectParameterError, ValueError, RuntimeError) as error:
             print(f"insect-hover identify: error: {name}: {error}", file=sys.stderr)
             return 2

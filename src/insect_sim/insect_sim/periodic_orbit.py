@@ -19,9 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import logm
 
-from .coupling import DEFAULT_LOAD_MODE, run_coupled_batch
 from .dynamics import BodyWingSystem
-from .integrators import run_rk4
+from .stepper import DEFAULT_LOAD_STRATEGY, simulate
 from .responses import StatusLimits, to_nd
 
 SCHEMES = ("coupled", "rk4")
@@ -52,17 +51,25 @@ class PeriodicOrbit:
 
 
 def one_wingbeat(system: BodyWingSystem, y0s: np.ndarray, scheme: str,
-                 load_mode: str = DEFAULT_LOAD_MODE) -> list:
+                 load_mode: str = DEFAULT_LOAD_STRATEGY) -> list:
+    """One wingbeat from each row of ``y0s`` (B, 6) with ``scheme``: "coupled" (held loads,
+    ``load_mode``) or "rk4" (monolithic)."""
+    return simulate(system, np.atleast_2d(y0s).T, steps=system.steps_per_wingbeat,
+                    strategy=scheme_strategy(scheme, load_mode), limits=_NO_LIMITS)
+
+
+def scheme_strategy(scheme: str, load_mode: str = DEFAULT_LOAD_STRATEGY) -> str:
+    """The stepper's load strategy of a scheme: "coupled" holds the loads (``load_mode``),
+    "rk4" evaluates them in the right-hand side ("monolithic")."""
     if scheme == "coupled":
-        return run_coupled_batch(system, y0s, steps=system.steps_per_wingbeat, load_mode=load_mode,
-                                 limits=_NO_LIMITS)
+        return load_mode
     if scheme == "rk4":
-        return run_rk4(system, np.atleast_2d(y0s), steps=system.steps_per_wingbeat, limits=_NO_LIMITS)
+        return "monolithic"
     raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
 
 
 def find_periodic_orbit(system: BodyWingSystem, scheme: str = "coupled",
-                        load_mode: str = DEFAULT_LOAD_MODE, tol_nd: float = 1e-12,
+                        load_mode: str = DEFAULT_LOAD_STRATEGY, tol_nd: float = 1e-12,
                         max_iter: int = 12, fd_step_nd: float = 1e-6,
                         y0_guess_nd: np.ndarray | None = None) -> PeriodicOrbit:
     sc = system.scales

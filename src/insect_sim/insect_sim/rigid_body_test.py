@@ -6,8 +6,8 @@ wingbeat-resolved body + wing dynamics against those of A from the cycle-average
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -18,11 +18,10 @@ from insect_stability.identification import (IdentificationResult, identify_equa
                                              sort_eigenvalues, system_matrix_from_derivatives)
 from insect_stability.trim import solve_trim
 
-from .coupling import DEFAULT_LOAD_MODE, run_coupled_batch
 from .disturbances import apply_disturbance
 from .dynamics import BodyWingSystem, make_system
-from .integrators import run_rk4
-from .periodic_orbit import PeriodicOrbit, find_periodic_orbit
+from .periodic_orbit import PeriodicOrbit, find_periodic_orbit, scheme_strategy
+from .stepper import DEFAULT_LOAD_STRATEGY, Progress, simulate
 
 #: initial disturbances of the identification runs (non-dimensional; well inside the linear range)
 ID_AMPLITUDE_ND = 1e-5
@@ -43,17 +42,12 @@ def derivative_matrix(insect: InsectParams, trim=None):
 
 
 def responses(system: BodyWingSystem, orbit: PeriodicOrbit, disturbances: list[dict],
-              wingbeats: float, scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_MODE,
-              progress: bool = False):
+              wingbeats: float, scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_STRATEGY,
+              progress: Progress | None = None):
     """Runs from the orbit's phase-0 state with each disturbance applied at step 0 (batched)."""
     y0s = np.array([apply_disturbance(system, orbit.state0, 0.0, **d) for d in disturbances])
-    ref = orbit.reference_nd
-    if scheme == "coupled":
-        return run_coupled_batch(system, y0s, wingbeats=wingbeats, load_mode=load_mode,
-                                 reference_nd=ref, progress=progress)
-    if scheme == "rk4":
-        return run_rk4(system, y0s, wingbeats=wingbeats, reference_nd=ref, progress=progress)
-    raise ValueError(f"unknown scheme {scheme!r}")
+    return simulate(system, y0s.T, wingbeats=wingbeats, strategy=scheme_strategy(scheme, load_mode),
+                    reference_nd=orbit.reference_nd, progress=progress)
 
 
 @dataclass(frozen=True)
@@ -82,15 +76,18 @@ class RigidBodyTest:
 
 
 def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: str = "coupled",
-                    load_mode: str = DEFAULT_LOAD_MODE, wingbeats: float | None = None,
-                    amplitude_nd: float = ID_AMPLITUDE_ND, progress: bool = False) -> RigidBodyTest:
+                    load_mode: str = DEFAULT_LOAD_STRATEGY, wingbeats: float | None = None,
+                    amplitude_nd: float = ID_AMPLITUDE_ND,
+                    progress: Callable[[str], None] | None = None) -> RigidBodyTest:
+    """The direct test for one insect; ``progress(message)``, if given, is told each stage and
+    every 20th wingbeat of the response runs."""
+    say = progress if progress is not None else (lambda message: None)
     trim = solve_trim(insect).require()
     system = make_system(insect, trim.kinematics, steps_per_wingbeat)
     sc = system.scales
     a_der, _ = derivative_matrix(insect, trim)
     ev_der = np.linalg.eigvals(a_der)
-    if progress:
-        print(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit", file=sys.stderr)
+    say(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit")
     orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
     ev_f = np.linalg.eigvals(orbit.a_floquet_nd)
     if wingbeats is None:
@@ -103,9 +100,13 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
     # (quadratic) nonlinearity, e.g. Z ~ u^2, which otherwise leaks into the slow heave mode
     names = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
     dists = [{k: a} for k in names] + [{k: -a} for k in names]
-    if progress:
-        print(f"{insect.name}: 8 disturbance runs (+-) of {wingbeats:g} wingbeats ({scheme})", file=sys.stderr)
-    runs = responses(system, orbit, dists, wingbeats, scheme, load_mode, progress)
+    say(f"{insect.name}: 8 disturbance runs (+-) of {wingbeats:g} wingbeats ({scheme})")
+
+    def each_wingbeat(done: int, total: int) -> None:
+        if done % 20 == 0:
+            say(f"  {scheme}: wingbeat {done}/{total}")
+    runs = responses(system, orbit, dists, wingbeats, scheme, load_mode,
+                     None if progress is None else each_wingbeat)
     n = steps_per_wingbeat
     m = min(r.deviation_nd.shape[0] for r in runs)
     dev = [0.5 * (runs[i].deviation_nd[:m] - runs[i + 4].deviation_nd[:m]) for i in range(4)]

@@ -31,11 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from insect_stability.trim import solve_trim
-    from .coupling import run_coupled_batch
     from .disturbances import DisturbanceError, apply_disturbance, parse_disturbance
     from .dynamics import make_system
-    from .integrators import run_adaptive, run_rk4
-    from .periodic_orbit import find_periodic_orbit
+    from .periodic_orbit import find_periodic_orbit, scheme_strategy
+    from .stepper import simulate, simulate_adaptive
     from .responses import compare_with_linear, to_nd
     from .rigid_body_test import derivative_matrix
 
@@ -58,13 +57,15 @@ def run(args: argparse.Namespace) -> int:
     print(f"{insect.name}: {args.scheme} run of {args.wingbeats:g} wingbeats at "
           f"{args.steps_per_wingbeat} steps/wingbeat", file=sys.stderr)
     ref = orbit.reference_nd
-    if args.scheme == "coupled":
-        res = run_coupled_batch(system, y0[None], wingbeats=args.wingbeats, load_mode=args.load_mode,
-                                reference_nd=ref, progress=True)[0]
-    elif args.scheme == "rk4":
-        res = run_rk4(system, y0, wingbeats=args.wingbeats, reference_nd=ref, progress=True)
+
+    def progress(done: int, total: int) -> None:
+        if done % 20 == 0:
+            print(f"  {args.scheme}: wingbeat {done}/{total}", file=sys.stderr)
+    if args.scheme == "adaptive":
+        res = simulate_adaptive(system, y0, wingbeats=args.wingbeats, reference_nd=ref)
     else:
-        res = run_adaptive(system, y0, wingbeats=args.wingbeats, reference_nd=ref)
+        res = simulate(system, y0, wingbeats=args.wingbeats, strategy=scheme_strategy(args.scheme, args.load_mode),
+                       reference_nd=ref, progress=progress)
     sc = system.scales
     a_der, _ = derivative_matrix(insect, trim)
     x0 = to_nd(y0, sc) - orbit.samples_nd[0]

@@ -8,12 +8,12 @@ import pytest
 from insect_aero.insects import load_insect
 from insect_aero.kinematics import wing_angles
 from insect_stability.trim import solve_trim
-from insect_sim.coupling import _rk4_held, advance, aero_sample, load_sample_time, run_coupled, run_coupled_batch
 from insect_sim.disturbances import DisturbanceError, apply_disturbance, parse_disturbance
 from insect_sim.dynamics import make_system, momenta
-from insect_sim.integrators import run_adaptive, run_rk4
 from insect_sim.periodic_orbit import find_periodic_orbit
 from insect_sim.responses import to_nd
+from insect_sim.stepper import (advance, aero_sample, load_sample_time, pair_loads, rhs, rk4_step, simulate,
+                                simulate_adaptive)
 
 
 @pytest.fixture(scope="module")
@@ -55,13 +55,13 @@ def test_momentum_conserved_without_aero_and_gravity(name, steps):
     trim = solve_trim(ins).require()
     s = make_system(ins, trim.kinematics, steps).with_gravity(0.0)
     sc = s.scales
-    y = (0.1 * sc.velocity_m_s, 0.05 * sc.velocity_m_s, 0.01 / sc.time_s, 0.1, 0.0, 0.0)
+    y = np.array([0.1 * sc.velocity_m_s, 0.05 * sc.velocity_m_s, 0.01 / sc.time_s, 0.1, 0.0, 0.0])
     p0 = np.array(momenta(s, 0.0, y, "system_cm"))
     h_scale = max(abs(p0[2]), float(np.max(np.abs(s.table_terms.L0))))
     dt = s.dt_s
     worst = np.zeros(2)
     for k in range(100 * steps):
-        y = _rk4_held(s, y, k * dt, dt, 0.0, 0.0, 0.0)
+        y = rk4_step(s, k * dt, y, dt, (0.0, 0.0, 0.0))
         if (k + 1) % 64 == 0:
             p = np.array(momenta(s, (k + 1) * dt, y, "system_cm"))
             worst = np.maximum(worst, [np.hypot(*(p[:2] - p0[:2])) / np.hypot(*p0[:2]),
@@ -107,9 +107,9 @@ def test_convergence_orders(hoverfly):
     ns = (16, 32, 64, 128)
     for n in ns:
         s = make_system(ins, trim.kinematics, n)
-        finals["rk4"].append(_final_nd(s, run_rk4(s, y0, wingbeats=2)))
+        finals["rk4"].append(_final_nd(s, simulate(s, y0, wingbeats=2, strategy="monolithic")))
         for mode in ("step", "midpoint"):
-            finals[mode].append(_final_nd(s, run_coupled_batch(s, y0[None], wingbeats=2, load_mode=mode)[0]))
+            finals[mode].append(_final_nd(s, simulate(s, y0, wingbeats=2, strategy=mode)))
     orders = {}
     for key, f in finals.items():
         d = [np.max(np.abs(f[i + 1] - f[i])) for i in range(len(f) - 1)]
@@ -127,8 +127,8 @@ def test_rk4_agrees_with_adaptive_reference(hoverfly):
     s = make_system(ins, trim.kinematics, 64)
     y0 = np.zeros(6)
     y0[1] = 0.01 * s.scales.velocity_m_s
-    a = run_adaptive(s, y0, wingbeats=0.5, rtol=1e-10)
-    r = run_rk4(s, y0, wingbeats=0.5)
+    a = simulate_adaptive(s, y0, wingbeats=0.5, rtol=1e-10)
+    r = simulate(s, y0, wingbeats=0.5, strategy="monolithic")
     assert np.max(np.abs(to_nd(a.states, s.scales) - to_nd(r.states, s.scales))) < 1e-6
 
 
@@ -143,7 +143,7 @@ def test_periodic_orbit_and_coupled_vs_monolithic(hoverfly):
     # (docs/dynamics.md); the bound is twice that, well below the orbit amplitude (~6e-3)
     assert np.max(np.abs(orb_c.samples_nd - orb_m.samples_nd)) < 2e-3
     # one more wingbeat from the orbit comes back to it
-    again = run_coupled_batch(s, orb_c.state0[None], wingbeats=1)[0]
+    again = simulate(s, orb_c.state0, wingbeats=1)
     assert np.max(np.abs(to_nd(again.states[-1], s.scales) - orb_c.samples_nd[0])) < 1e-10
     # Floquet exponents of the two schemes agree
     ec = np.sort_complex(np.linalg.eigvals(orb_c.a_floquet_nd))
@@ -151,30 +151,62 @@ def test_periodic_orbit_and_coupled_vs_monolithic(hoverfly):
     assert np.max(np.abs(ec - em) / np.abs(em)) < 0.02
 
 
-def test_node_functions_reproduce_batched_run(hoverfly):
-    """wing_angles -> aero_sample -> advance (what the nodes call) equals the batched loop."""
+def test_node_functions_reproduce_the_run_loop(hoverfly):
+    """The dynamics node's step (advance on the received loads) is the run loop's step bit for
+    bit; the node-style loop wing_angles -> aero_sample -> advance agrees with the table loop to
+    round-off (the table's angles are the same phases computed among 2N samples: measured
+    1.2e-14 m/s), and the batched loop with it."""
+    from insect_sim.stepper import AeroSample
     ins, trim = hoverfly
     s = make_system(ins, trim.kinematics, 32)
     y0 = np.array([0.01 * s.scales.velocity_m_s, 0, 0, 0.01, 0, 0])
-    single = run_coupled(s, y0, wingbeats=1)
-    batch = run_coupled_batch(s, np.array([y0, y0]), wingbeats=1)
+    single = simulate(s, y0, wingbeats=1)
+    batch = simulate(s, np.array([y0, y0]).T, wingbeats=1)
     np.testing.assert_allclose(single.states, batch[0].states, rtol=0, atol=1e-13 * s.scales.velocity_m_s)
     np.testing.assert_array_equal(batch[0].states, batch[1].states)
-    # explicit node-style loop, step by step
     y, dt = y0, s.dt_s
     for k in range(32):
         t = k * dt
+        held = AeroSample(t, *(float(v) for v in single.loads[k]))
+        assert np.array_equal(advance(s, single.states[k], held, t, dt), single.states[k + 1])
         loads = aero_sample(s, wing_angles(s.kinematics, load_sample_time(t, dt)), y, t)
         y = advance(s, y, loads, t, dt)
-    np.testing.assert_array_equal(y, single.states[-1])
+    np.testing.assert_allclose(y, single.states[-1], rtol=0, atol=1e-13 * s.scales.velocity_m_s)
+
+
+@pytest.mark.parametrize("strategy", ["step", "midpoint", "monolithic"])
+def test_batch_of_one_is_the_single_state_bit_for_bit(hoverfly, strategy):
+    """y of shape (6,) and the batch of one (6, 1) give the same floats in the right-hand side,
+    the stepper and the run loop; a batch of B > 1 agrees with them to round-off."""
+    ins, trim = hoverfly
+    s = make_system(ins, trim.kinematics, 16)
+    sc = s.scales
+    y = np.array([0.02 * sc.velocity_m_s, -0.01 * sc.velocity_m_s, 0.03 / sc.time_s, 0.05, 1e-4, -2e-4])
+    t, dt = 3 * s.dt_s, s.dt_s
+    held = None if strategy == "monolithic" else pair_loads(s, load_sample_time(t, dt, strategy), y)
+    assert np.array_equal(rhs(s, t, y, held), rhs(s, t, y[:, None], held)[:, 0])
+    assert np.array_equal(rk4_step(s, t, y, dt, held), rk4_step(s, t, y[:, None], dt, held)[:, 0])
+    one = simulate(s, y, wingbeats=2, strategy=strategy)
+    (column,) = simulate(s, y[:, None], wingbeats=2, strategy=strategy)
+    assert np.array_equal(one.states, column.states) and np.array_equal(one.loads, column.loads)
+    many = simulate(s, np.column_stack([y, 0.5 * y, y]), wingbeats=2, strategy=strategy)
+    u = sc.velocity_m_s
+    np.testing.assert_allclose(many[0].states, one.states, rtol=0, atol=1e-13 * u)
+    np.testing.assert_allclose(many[2].states, one.states, rtol=0, atol=1e-13 * u)
+    # the monolithic stepper is RK4 on the right-hand side with the loads inside it
+    if strategy == "monolithic":
+        k1 = rhs(s, t, y)
+        k2 = rhs(s, t + dt / 2, y + dt / 2 * k1)
+        k3 = rhs(s, t + dt / 2, y + dt / 2 * k2)
+        k4 = rhs(s, t + dt, y + dt * k3)
+        np.testing.assert_array_equal(rk4_step(s, t, y, dt), y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
 
 
 def test_cached_phase_geometry_and_node_path_are_bit_identical(hoverfly):
     """The phase table's cached geometry stage equals the one computed from the same angles, and
-    the in-process loads (aero_sample; aero_loads_batch on the table) equal what the aero node
+    the in-process loads (aero_sample; pair_loads on the table) equal what the aero node
     computes (right_wing_loads on the angles it receives, then both_wings) to the last bit."""
     from insect_aero.blade_element import BodyMotion, right_wing_loads, wing_geometry
-    from insect_sim.coupling import aero_loads_batch
     ins, trim = hoverfly
     s = make_system(ins, trim.kinematics, 16)
     y = np.array([0.02 * s.scales.velocity_m_s, -0.01 * s.scales.velocity_m_s, 0.03 / s.scales.time_s, 0.0, 0, 0])
@@ -192,24 +224,23 @@ def test_cached_phase_geometry_and_node_path_are_bit_identical(hoverfly):
         assert np.array_equal(sample.breakdown_right.total.force_n, node.total.force_n)
         assert np.array_equal(sample.breakdown_right.added_mass.moment_nm, node.added_mass.moment_nm)
         assert aero_sample(s, angles, y, breakdown=False).as_tuple() == expect
-        batch = aero_loads_batch(s, j * h, y[0:1], y[1:2], y[2:3])
-        assert tuple(float(v[0]) for v in batch) == expect
+        assert pair_loads(s, j * h, y) == expect
+        assert pair_loads(s, j * h, y[:, None]) == expect
     # off the table grid the geometry is computed from the angles at that time
     t = 0.123 * s.period_s
-    batch = aero_loads_batch(s, t, y[0:1], y[1:2], y[2:3])
-    assert tuple(float(v[0]) for v in batch) == aero_sample(s, wing_angles(s.kinematics, t), y).as_tuple()
+    assert pair_loads(s, t, y) == aero_sample(s, wing_angles(s.kinematics, t), y).as_tuple()
 
 
 def test_huge_disturbance_diverges_without_nan(hawkmoth):
     ins, trim = hawkmoth
     s = make_system(ins, trim.kinematics, 32)
     y0 = apply_disturbance(s, np.zeros(6), 0.0, du_nd=0.9, dq_nd=0.9)
-    r = run_coupled_batch(s, y0[None], wingbeats=30)[0]
+    r = simulate(s, y0, wingbeats=30)
     assert r.status == "diverged", r.message
     assert r.steps_completed < 30 * 32
     for arr in (r.states, r.loads, r.deviation_nd):
         assert np.all(np.isfinite(arr))
-    small = run_coupled_batch(s, apply_disturbance(s, np.zeros(6), 0.0, du_nd=0.15)[None], wingbeats=1)[0]
+    small = simulate(s, apply_disturbance(s, np.zeros(6), 0.0, du_nd=0.15), wingbeats=1)
     assert small.status in ("nonlinear", "diverged") and small.first_nonlinear_step is not None
 
 

@@ -2,7 +2,7 @@
 
 Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the aero node's loads
 of step k; ``advance`` (the same function as the in-process coupled scheme,
-:func:`insect_sim.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
+:func:`insect_sim.stepper.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
 kinematics and aero publishers, are there), stops after ``max_steps`` (if > 0), and reports a
 node that stops answering (no loads within ``step_timeout_s``) instead of waiting forever.
@@ -40,11 +40,11 @@ from insect_aero.nodes.graph import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SE
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
-from ..coupling import AeroSample, advance
 from ..disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
                                     apply_request, parse_request)
 from ..periodic_orbit import find_periodic_orbit
 from ..responses import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
+from ..stepper import AeroSample, advance
 from .sim_setup import declare_simulation_parameters, stamp_from_seconds
 
 EXIT_DONE = 0

@@ -5,7 +5,7 @@ The motion is prescribed (it does not depend on the body state), so the node run
 ahead of the simulated clock: when ``/clock`` reaches step k it publishes every step up to
 k + lead (the first ``/clock``, from the dynamics node once the whole graph is matched, releases
 steps 0 .. lead). Content is a pure function of the step index
-(:func:`insect_aero.kinematics.wing_angles` at :func:`insect_sim.coupling.kinematics_time_s`), so
+(:func:`insect_aero.kinematics.wing_angles` at :func:`insect_sim.stepper.kinematics_time_s`), so
 the pipelining changes timing, never values.
 """
 
@@ -24,7 +24,7 @@ from insect_aero.nodes.graph import (LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
                                      wait_for_subscribers)
 from insect_msgs.msg import WingKinematics, WingState
 
-from ..coupling import kinematics_time_s, load_sample_time
+from ..stepper import kinematics_time_s, load_sample_time
 from .sim_setup import SimulationSetup, declare_simulation_parameters, stamp_from_seconds
 
 

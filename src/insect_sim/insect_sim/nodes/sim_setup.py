@@ -11,8 +11,8 @@ from insect_aero.insects import InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales
 from insect_stability.trim import TrimResult, solve_trim
 
-from ..coupling import DEFAULT_LOAD_MODE, LOAD_MODES
 from ..dynamics import BodyWingSystem, make_system
+from ..stepper import DEFAULT_LOAD_STRATEGY, HELD_STRATEGIES
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,8 @@ class SimulationSetup:
 
 
 def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
-    if load_mode not in LOAD_MODES:
-        raise ValueError(f"load_mode must be one of {LOAD_MODES}, got {load_mode!r}")
+    if load_mode not in HELD_STRATEGIES:
+        raise ValueError(f"load_mode must be one of {HELD_STRATEGIES}, got {load_mode!r}")
     insect = load_insect(insect_name)
     trim = solve_trim(insect).require()
     return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
@@ -46,8 +46,8 @@ def declare_simulation_parameters(node) -> SimulationSetup:
     steps = node.declare_parameter("steps_per_wingbeat", 64, ParameterDescriptor(
         description="lock-step steps per wingbeat", read_only=True,
         integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
-    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_MODE, ParameterDescriptor(
-        description=f"kinematics sample time of the held loads: one of {LOAD_MODES}", read_only=True)).value
+    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
+        description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}", read_only=True)).value
     return build_setup(insect, steps, mode)
 
 
