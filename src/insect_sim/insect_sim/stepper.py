@@ -162,8 +162,8 @@ def _rates(system: BodyWingSystem, cols: _Columns, terms: tuple, y: tuple, fx, f
     return ud, wd, qd, q, u * c + w * s, -u * s + w * c
 
 
-def _stage(system: BodyWingSystem, cols: _Columns, t_s: float, y: tuple, loads: Loads | None) -> tuple:
-    terms = system.terms_at(t_s)
+def _stage(system: BodyWingSystem, cols: _Columns, t_s: float, terms: tuple, y: tuple,
+           loads: Loads | None) -> tuple:
     if loads is None:                     # monolithic: the loads of this stage's state and time
         loads = _pair_loads(system, cols, t_s, y[0], y[1], y[2])
     return _rates(system, cols, terms, y, *loads)
@@ -174,7 +174,7 @@ def rhs(system: BodyWingSystem, t_s: float, y, loads: Loads | None = None) -> np
     vectorised).  ``loads`` held if given, else evaluated at (t_s, y) (the monolithic model)."""
     y = np.asarray(y, dtype=float)
     cols = _columns_for(_batch_size(y))
-    out = cols.join(_stage(system, cols, t_s, cols.split(y), loads))
+    out = cols.join(_stage(system, cols, t_s, system.terms_at(t_s), cols.split(y), loads))
     return out.reshape(y.shape)
 
 
@@ -182,14 +182,16 @@ def _rk4(system: BodyWingSystem, cols: _Columns, t: float, dt: float, y: tuple,
          loads: Loads | None) -> tuple:
     """Classical RK4 over [t, t + dt] on state columns; ``loads`` held, or None (in the RHS)."""
     h2 = 0.5 * dt
+    t_mid, t_end = t + h2, t + dt
+    terms_start, terms_mid, terms_end = system.terms_at(t), system.terms_at(t_mid), system.terms_at(t_end)
     y0, y1, y2, y3, y4, y5 = y
-    a0, a1, a2, a3, a4, a5 = _stage(system, cols, t, y, loads)
-    b0, b1, b2, b3, b4, b5 = _stage(system, cols, t + h2, (y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2,
-                                                           y3 + h2 * a3, y4 + h2 * a4, y5 + h2 * a5), loads)
-    c0, c1, c2, c3, c4, c5 = _stage(system, cols, t + h2, (y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2,
-                                                           y3 + h2 * b3, y4 + h2 * b4, y5 + h2 * b5), loads)
-    d0, d1, d2, d3, d4, d5 = _stage(system, cols, t + dt, (y0 + dt * c0, y1 + dt * c1, y2 + dt * c2,
-                                                           y3 + dt * c3, y4 + dt * c4, y5 + dt * c5), loads)
+    a0, a1, a2, a3, a4, a5 = _stage(system, cols, t, terms_start, y, loads)
+    b0, b1, b2, b3, b4, b5 = _stage(system, cols, t_mid, terms_mid, (y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2,
+                                                                     y3 + h2 * a3, y4 + h2 * a4, y5 + h2 * a5), loads)
+    c0, c1, c2, c3, c4, c5 = _stage(system, cols, t_mid, terms_mid, (y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2,
+                                                                     y3 + h2 * b3, y4 + h2 * b4, y5 + h2 * b5), loads)
+    d0, d1, d2, d3, d4, d5 = _stage(system, cols, t_end, terms_end, (y0 + dt * c0, y1 + dt * c1, y2 + dt * c2,
+                                                                     y3 + dt * c3, y4 + dt * c4, y5 + dt * c5), loads)
     s = dt / 6.0
     return (y0 + s * (a0 + 2.0 * b0 + 2.0 * c0 + d0), y1 + s * (a1 + 2.0 * b1 + 2.0 * c1 + d1),
             y2 + s * (a2 + 2.0 * b2 + 2.0 * c2 + d2), y3 + s * (a3 + 2.0 * b3 + 2.0 * c3 + d3),
