@@ -157,231 +157,110 @@ class WingLoadBreakdown:
 
 
 # --------------------------------------------------------------------------------------------
-# Implementation: two stages, one set of equations (those of the module docstring).
+# Implementation: two stages, the equations (B1)-(B9) of docs/physics.md.
 #
-# Every strip quantity the loads need is affine in the strip's span position r and mid-chord
-# offset x_m = (x0 - 1/2) c from the pitch axis, with per-sample coefficients that are linear in
-# the body motion m = (1, u, w, q, u_dot, w_dot, q_dot); and every strip force is a strip scalar
-# times a per-sample vector (e_chord, e_normal, ...), so the strip sum of (position x force) is a
-# few strip sums (weights 1, r, x) times per-sample cross products (distributivity). Hence
+# Per strip i (span position r_i from the hinge, chord c_i, width dr, pitch axis x0 chords behind
+# the leading edge, mid-chord offset x_i = (x0 - 1/2) c_i from the axis) and per sample, with the
+# frames e_s, e_c, e_n (span, chord, normal), the wing's angular velocity om and its rate omd
+# relative to the body, the hinge h from the body CM, e_x, e_y, e_z the body axes, and the body
+# motion (u, w_b, q) and its rates:
 #
-# (a) geometry (:func:`wing_geometry`, wing angles only): the coefficients of the strip velocity
-#     fields v_n, v_c (pitch-axis point), v_nm and dv_nm/dt (mid-chord normal velocity and its
-#     inertial rate) on each component of m, expanded on the strips; and the basis: the 7
-#     output vectors per unit of each strip sum;
-# (b) loads (:func:`right_wing_load_array`, geometry + body motion): the strip velocities (one
-#     matrix product), the nonlinear strip scalars (angle of attack, force coefficients, lift
-#     and drag components, centre of pressure), their strip sums (one matrix product with the
-#     weights 1, r, c^2, c^2 r, c^2 x_m) and the outputs (one matrix product with the basis).
+# (a) geometry (:func:`wing_geometry`, wing angles only). Every strip velocity the loads need is
+#     linear in the body motion m = (1, u, w, q, u_dot, w_dot, q_dot) with coefficients affine
+#     in (1, r_i, x_i): stage (a) tabulates them, so stage (b) gets all strip velocities of B
+#     body states with one matrix product. Every strip force is a strip scalar times a
+#     per-sample vector, so the strip sums of forces and of (position x force) are strip sums of
+#     scalars times per-sample vectors ("output vectors"): stage (a) tabulates those vectors
+#     too, and stage (b) ends with one matrix product (strip sums) x (output vectors).
+# (b) loads (:func:`right_wing_load_array`, geometry + body motion): strip velocities (B1, B7),
+#     angle of attack (B2), force coefficients (B3), translational force (B4) and its centre of
+#     pressure (B5), rotational force (B6), added mass (B8, B9); strip sums; outputs.
 #
-# The geometry is elementwise over samples (explicit components, gathers; no reduction or
-# matrix product across samples), so the geometry of sample j computed among N samples is
-# bit-identical to the geometry computed from sample j alone (tested): callers may tabulate
-# stage (a) per wingbeat phase.
-#
-# Notation: w = omega_rel, wd = its rate, es/ec/en = e_span/e_chord/e_normal, en_dot = w x en,
-# h = hinge from the body CM, ex/ey/ez body axes; omega_b = q ey, V = (u, 0, w);
-# p_a = h + r es (pitch-axis point), p_m = p_a + x_m ec (mid-chord), rho_m = p_m - h,
-# p_m_dot = r (w x es) + x_m (w x ec) (relative to the body).
+# The geometry is elementwise over samples (no reduction or product across samples), so the
+# geometry of sample j computed among N samples is bit-identical to that of sample j alone
+# (tested): callers may tabulate stage (a) per wingbeat phase.
 # --------------------------------------------------------------------------------------------
 
-_MOTION = ("1", "u", "w", "q", "u_dot", "w_dot", "q_dot")
-_FIELDS = ("v_n", "v_c", "v_nm", "v_nm_rate")
-_SUM_ROWS = _FIELDS + ("f_c", "-f_n", "-x_cp f_n")     # rows of the strip buffer
-_WEIGHTS = ("1", "r", "c2", "c2 r", "c2 x_m")           # strip-sum weights (c2 = chord^2)
-_OUTPUTS = ("F_tr", "M_tr", "F_rot", "M_rot", "F_am", "M_am", "P")
-
-# per-sample vectors: the frames, constants, and their cross products (two dependency levels)
-_BASE_VECTORS = ("0", "w", "wd", "es", "ec", "en", "h", "ex", "ey", "ez")
-_CROSSES = (
-    (("w x es", "w", "es"), ("w x ec", "w", "ec"), ("en_dot", "w", "en"), ("wd x es", "wd", "es"),
-     ("wd x ec", "wd", "ec"), ("es x ec", "es", "ec"), ("es x en", "es", "en"), ("ec x en", "ec", "en"),
-     ("h x ec", "h", "ec"), ("h x en", "h", "en"), ("ex x en", "ex", "en"), ("ez x en", "ez", "en"),
-     ("ey x en", "ey", "en"), ("ey x es", "ey", "es"), ("ey x ec", "ey", "ec"), ("ey x h", "ey", "h")),
-    (("w x (w x es)", "w", "w x es"), ("w x (w x ec)", "w", "w x ec"), ("h x en_dot", "h", "en_dot"),
-     ("es x en_dot", "es", "en_dot"), ("ec x en_dot", "ec", "en_dot"), ("(w x es) x en", "w x es", "en"),
-     ("(w x ec) x en", "w x ec", "en"), ("h x (ey x en)", "h", "ey x en"), ("es x (ey x en)", "es", "ey x en"),
-     ("ec x (ey x en)", "ec", "ey x en"), ("(ey x h) x en", "ey x h", "en"),
-     ("(ey x es) x en", "ey x es", "en"), ("(ey x ec) x en", "ey x ec", "en"),
-     ("ey x (w x es)", "ey", "w x es"), ("ey x (w x ec)", "ey", "w x ec")),
-)
-_VECTORS = _BASE_VECTORS + tuple(name for level in _CROSSES for name, _a, _b in level)
-
-# scalar coefficients: sums of dot products of the vectors above
-_SCALARS = {
-    "0": (), "w.es": (("w", "es"),), "es_y": (("es", "ey"),),
-    "ec_x": (("ec", "ex"),), "ec_z": (("ec", "ez"),), "en_x": (("en", "ex"),), "en_z": (("en", "ez"),),
-    "en_dot_x": (("en_dot", "ex"),), "en_dot_z": (("en_dot", "ez"),),
-    "(w x es).ec": (("w x es", "ec"),), "(w x es).en": (("w x es", "en"),), "(w x ec).en": (("w x ec", "en"),),
-    "(ey x h).ec": (("ey x h", "ec"),), "(ey x es).ec": (("ey x es", "ec"),),
-    "(ey x h).en": (("ey x h", "en"),), "(ey x es).en": (("ey x es", "en"),), "(ey x ec).en": (("ey x ec", "en"),),
-    "(ey x h).en_dot": (("ey x h", "en_dot"),),
-    # body-independent part of dv_nm/dt: (wd x rho_m + w x p_m_dot).en + p_m_dot.en_dot, per r and x_m
-    "rate_r": (("wd x es", "en"), ("w x (w x es)", "en"), ("w x es", "en_dot")),
-    "rate_x": (("wd x ec", "en"), ("w x (w x ec)", "en"), ("w x ec", "en_dot")),
-    # its q part: (ey x p_m_dot).en + (ey x p_m).en_dot, per r and x_m
-    "q_rate_r": (("ey x (w x es)", "en"), ("ey x es", "en_dot")),
-    "q_rate_x": (("ey x (w x ec)", "en"), ("ey x ec", "en_dot")),
-}
-# coefficients (on 1, r, x_m) of each strip velocity field per body-motion component:
-#   v_c = (V + omega_b x p_a + w x r es).ec,  v_n likewise with en,
-#   v_nm = (V + omega_b x p_m + p_m_dot).en,
-#   dv_nm/dt = (V_dot + omega_b_dot x p_m + omega_b x p_m_dot + wd x rho_m + w x p_m_dot).en + v_m.en_dot
-_VELOCITY_TERMS = {
-    ("v_c", "1"): ("0", "(w x es).ec", "0"),
-    ("v_c", "u"): ("ec_x", "0", "0"),
-    ("v_c", "w"): ("ec_z", "0", "0"),
-    ("v_c", "q"): ("(ey x h).ec", "(ey x es).ec", "0"),
-    ("v_n", "1"): ("0", "(w x es).en", "0"),
-    ("v_n", "u"): ("en_x", "0", "0"),
-    ("v_n", "w"): ("en_z", "0", "0"),
-    ("v_n", "q"): ("(ey x h).en", "(ey x es).en", "0"),
-    ("v_nm", "1"): ("0", "(w x es).en", "(w x ec).en"),
-    ("v_nm", "u"): ("en_x", "0", "0"),
-    ("v_nm", "w"): ("en_z", "0", "0"),
-    ("v_nm", "q"): ("(ey x h).en", "(ey x es).en", "(ey x ec).en"),
-    ("v_nm_rate", "1"): ("0", "rate_r", "rate_x"),
-    ("v_nm_rate", "u"): ("en_dot_x", "0", "0"),
-    ("v_nm_rate", "w"): ("en_dot_z", "0", "0"),
-    ("v_nm_rate", "q"): ("(ey x h).en_dot", "q_rate_r", "q_rate_x"),
-    ("v_nm_rate", "u_dot"): ("en_x", "0", "0"),
-    ("v_nm_rate", "w_dot"): ("en_z", "0", "0"),
-    ("v_nm_rate", "q_dot"): ("(ey x h).en", "(ey x es).en", "(ey x ec).en"),
-}
-# products of a strip sum with a body-motion component, after the plain strip sums
-_PRODUCTS = (("q", "v_c", "c2"), ("q", "v_c", "c2 r"), ("q", "v_c", "c2 x_m"),
-             ("q", "v_nm", "c2"), ("q", "v_nm", "c2 r"), ("q", "v_nm", "c2 x_m"),
-             ("u", "v_nm", "c2"), ("w", "v_nm", "c2"))
-# output vectors per unit strip sum: (sum of vectors, scale). Scales: "+1", "-1"; "rot0"/"rotq"
-# = C_rot rho dr (w.es) / (es_y) (rotational: f_rot ~ c^2 v_c (w + omega_b).es along en);
-# "am" = -pi rho dr / 4, "P" = +pi rho dr / 4 (added mass, m_a = pi rho c^2 dr / 4).
-#   translational: F = sum f_c ec + f_n en,  M = sum (p_a + x_cp ec) x F_strip;
-#   rotational:    M = sum p_m x F_strip;
-#   added mass:    P_s = m_a v_nm en,  F_s = -[m_a dv_nm/dt en + m_a v_nm (en_dot + omega_b x en)],
-#                  M = sum p_m x F_s - v_m x P_s.
-_BASIS_TERMS = {
-    ("f_c", "1"): {"F_tr": (("ec",), "+1"), "M_tr": (("h x ec",), "+1")},
-    ("f_c", "r"): {"M_tr": (("es x ec",), "+1")},
-    ("-f_n", "1"): {"F_tr": (("en",), "-1"), "M_tr": (("h x en",), "-1")},
-    ("-f_n", "r"): {"M_tr": (("es x en",), "-1")},
-    ("-x_cp f_n", "1"): {"M_tr": (("ec x en",), "-1")},
-    ("v_c", "c2"): {"F_rot": (("en",), "rot0"), "M_rot": (("h x en",), "rot0")},
-    ("v_c", "c2 r"): {"M_rot": (("es x en",), "rot0")},
-    ("v_c", "c2 x_m"): {"M_rot": (("ec x en",), "rot0")},
-    ("q", "v_c", "c2"): {"F_rot": (("en",), "rotq"), "M_rot": (("h x en",), "rotq")},
-    ("q", "v_c", "c2 r"): {"M_rot": (("es x en",), "rotq")},
-    ("q", "v_c", "c2 x_m"): {"M_rot": (("ec x en",), "rotq")},
-    ("v_nm_rate", "c2"): {"F_am": (("en",), "am"), "M_am": (("h x en",), "am")},
-    ("v_nm_rate", "c2 r"): {"M_am": (("es x en",), "am")},
-    ("v_nm_rate", "c2 x_m"): {"M_am": (("ec x en",), "am")},
-    ("v_nm", "c2"): {"F_am": (("en_dot",), "am"), "M_am": (("h x en_dot",), "am"), "P": (("en",), "P")},
-    ("v_nm", "c2 r"): {"M_am": (("es x en_dot", "(w x es) x en"), "am")},
-    ("v_nm", "c2 x_m"): {"M_am": (("ec x en_dot", "(w x ec) x en"), "am")},
-    ("q", "v_nm", "c2"): {"F_am": (("ey x en",), "am"), "M_am": (("h x (ey x en)", "(ey x h) x en"), "am")},
-    ("q", "v_nm", "c2 r"): {"M_am": (("es x (ey x en)", "(ey x es) x en"), "am")},
-    ("q", "v_nm", "c2 x_m"): {"M_am": (("ec x (ey x en)", "(ey x ec) x en"), "am")},
-    ("u", "v_nm", "c2"): {"M_am": (("ex x en",), "am")},
-    ("w", "v_nm", "c2"): {"M_am": (("ez x en",), "am")},
-}
-_SCALES = ("+1", "-1", "rot0", "rotq", "am", "P")
-_N_SUMS = len(_SUM_ROWS) * len(_WEIGHTS)
-_N_COEF = _N_SUMS + len(_PRODUCTS)
-_N_OUT = 3 * len(_OUTPUTS)
-_CYCLIC_1, _CYCLIC_2 = np.array([1, 2, 0]), np.array([2, 0, 1])
+# body-motion components m (rows of the velocity coefficients; :func:`body_motion_components`)
+_M1, _MU, _MW, _MQ, _MUD, _MWD, _MQD = range(7)
+_N_MOTION = 7
+# strip velocity fields (blocks of S strips in a velocity row, and rows of the strip buffer)
+_VN, _VC, _VNM, _VNM_RATE = range(4)        # v_n, v_c (pitch axis, B1); v_nm, dv_nm/dt (mid-chord, B7)
+_N_FIELDS = 4
+# strip forces (more rows of the strip buffer, after the velocities)
+_FC, _MINUS_FN, _MINUS_XCP_FN = 4, 5, 6     # f_c, -f_n (B4), -a f_n (B5; a = arm from the axis)
+_N_ROWS = 7
+# strip-sum weights: sum_i (row)_i * weight_i
+_W1, _WR, _WC2, _WC2R, _WC2X = range(5)     # 1, r, c^2, c^2 r, c^2 x
+_N_WEIGHTS = 5
+_N_SUMS = _N_ROWS * _N_WEIGHTS
+# after the strip sums: the sums multiplied by a body-motion component (per body state)
+_Q_VC_C2, _Q_VC_C2R, _Q_VC_C2X = _N_SUMS + 0, _N_SUMS + 1, _N_SUMS + 2     # q sum c^2 v_c {1, r, x}
+_Q_VNM_C2, _Q_VNM_C2R, _Q_VNM_C2X = _N_SUMS + 3, _N_SUMS + 4, _N_SUMS + 5  # q sum c^2 v_nm {1, r, x}
+_U_VNM_C2, _W_VNM_C2 = _N_SUMS + 6, _N_SUMS + 7                            # u, w sum c^2 v_nm
+_N_COEF = _N_SUMS + 8
+# outputs (3 columns each): forces and moments of the three parts, then the added-mass impulse
+_F_TR, _M_TR, _F_ROT, _M_ROT, _F_AM, _M_AM, _P_AM = range(7)
+_N_OUT = 7
 
 
-@dataclass(frozen=True)
-class _IndexTables:
-    cross: tuple          # per level: (slots, a index, b index) with the cyclic components
-    dot_a: np.ndarray     # dot products D_i = V[dot_a[i]] . V[dot_b[i]]
-    dot_b: np.ndarray
-    velocity: tuple       # 3 x (7, 4, 3) indices into D: coefficient = sum of the three dots
-    basis_slots: np.ndarray  # the non-zero (sum, output) slots of the basis, flat in (43, 7)
-    basis_u: tuple        # 2 x per slot: vector indices, summed
-    basis_scale: np.ndarray  # per slot: index into the scales
-    scale_rot: np.ndarray    # indices of w.es, es_y in D
+def _sum(row: int, weight: int) -> int:
+    """Index of the strip sum  sum_i row_i weight_i  in the coefficient vector."""
+    return row * _N_WEIGHTS + weight
 
 
-def _index_tables() -> _IndexTables:
-    vi = _VECTORS.index
-    cross = []
-    for level in _CROSSES:
-        slots = np.array([vi(n) for n, _a, _b in level])
-        ia = np.array([vi(a) for _n, a, _b in level])[:, None]
-        ib = np.array([vi(b) for _n, _a, b in level])[:, None]
-        cross.append((slots, (ia, _CYCLIC_1), (ib, _CYCLIC_2), (ia, _CYCLIC_2), (ib, _CYCLIC_1)))
-    pairs = [("0", "0")]
-    for terms in _SCALARS.values():
-        for p in terms:
-            if p not in pairs:
-                pairs.append(p)
-    dot_index = {p: i for i, p in enumerate(pairs)}
-
-    def scalar_terms(name):
-        t = [dot_index[p] for p in _SCALARS[name]]
-        return t + [0] * (3 - len(t))
-
-    vel = np.zeros((3, len(_MOTION), len(_FIELDS), 3), dtype=np.intp)
-    for (fld, mot), names in _VELOCITY_TERMS.items():
-        for col, name in enumerate(names):
-            vel[:, _MOTION.index(mot), _FIELDS.index(fld), col] = scalar_terms(name)
-    bu = np.zeros((2, _N_COEF, len(_OUTPUTS)), dtype=np.intp)
-    bs = np.zeros((_N_COEF, len(_OUTPUTS)), dtype=np.intp)
-    for key, outputs in _BASIS_TERMS.items():
-        if len(key) == 2:
-            slot = _SUM_ROWS.index(key[0]) * len(_WEIGHTS) + _WEIGHTS.index(key[1])
-        else:
-            slot = _N_SUMS + _PRODUCTS.index(key)
-        for out, (vecs, scale) in outputs.items():
-            o = _OUTPUTS.index(out)
-            bu[:, slot, o] = [vi(v) for v in vecs] + [0] * (2 - len(vecs))
-            bs[slot, o] = _SCALES.index(scale)
-    slots = np.flatnonzero(bu[0].ravel())
-    return _IndexTables(tuple(cross), np.array([vi(a) for a, _b in pairs]), np.array([vi(b) for _a, b in pairs]),
-                        tuple(vel), slots, (bu[0].ravel()[slots], bu[1].ravel()[slots]), bs.ravel()[slots],
-                        np.array([dot_index[("w", "es")], dot_index[("es", "ey")]]))
+def _crosses(*pairs) -> tuple:
+    """a x b for each pair of (N, 3) arrays, in one elementwise pass."""
+    a = np.array([p[0] for p in pairs])                  # (K, N, 3)
+    b = np.array([p[1] for p in pairs])
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return tuple(out)
 
 
-_TABLES = _index_tables()
+def _dots(*pairs) -> tuple:
+    """a . b for each pair of (N, 3) arrays, summed in a fixed order, in one elementwise pass."""
+    p = np.array([q[0] for q in pairs]) * np.array([q[1] for q in pairs])
+    return tuple(p[..., 0] + p[..., 1] + p[..., 2])
 
 
 @dataclass(frozen=True)
 class _StripConstants:
     n_strips: int
-    affine: np.ndarray         # (3, S): 1, r, x_m
-    weights: np.ndarray        # (S, 5): 1, r, c^2, c^2 r, c^2 x_m
-    half_rho_c_dr: np.ndarray  # (S,)
-    arm_mid_chord: np.ndarray  # (x0 - 1/2) c: centre of pressure from the axis at alpha = 90 deg
+    affine: np.ndarray         # (3, S): 1, r, x  (strip coefficients of an affine field)
+    weights: np.ndarray        # (S, 5): 1, r, c^2, c^2 r, c^2 x
+    half_rho_c_dr: np.ndarray  # (S,) 1/2 rho c dr
+    arm_mid_chord: np.ndarray  # x = (x0 - 1/2) c: the centre of pressure from the axis at 90 deg
     quarter_chord: np.ndarray  # c / 4
     cp_slope_chord: np.ndarray # CP_SLOPE_PER_RAD c
     rot_scale: float           # C_rot rho dr
-    am_scale: float            # pi rho dr / 4
-    constant_vectors: np.ndarray   # (4, 3): h, ex, ey, ez
+    am_scale: float            # pi rho dr / 4  (m_a / c^2)
 
 
 def _strip_constants(model: "WingModel") -> _StripConstants:
     st = model.strips
     r, c, dr, x0 = st.radius_m, st.chord_m, st.width_m, st.pitch_axis_offset_nd
-    x_m = (x0 - 0.5) * c
+    x = (x0 - 0.5) * c
     rho = model.air_density_kg_m3
     c2 = c * c
     return _StripConstants(
         n_strips=int(r.shape[0]),
-        affine=np.ascontiguousarray(np.stack([np.ones_like(r), r, x_m])),
-        weights=np.ascontiguousarray(np.stack([np.ones_like(r), r, c2, c2 * r, c2 * x_m], axis=1)),
+        affine=np.ascontiguousarray(np.stack([np.ones_like(r), r, x])),
+        weights=np.ascontiguousarray(np.stack([np.ones_like(r), r, c2, c2 * r, c2 * x], axis=1)),
         half_rho_c_dr=0.5 * rho * c * dr,
-        arm_mid_chord=(x0 - 0.5) * c, quarter_chord=(0.5 - CP_OFFSET_ND) * c, cp_slope_chord=CP_SLOPE_PER_RAD * c,
-        rot_scale=model.rotational_coefficient * rho * dr, am_scale=0.25 * math.pi * rho * dr,
-        constant_vectors=np.vstack([np.asarray(model.hinge_m, dtype=float), np.eye(3)]))
+        arm_mid_chord=x, quarter_chord=(0.5 - CP_OFFSET_ND) * c, cp_slope_chord=CP_SLOPE_PER_RAD * c,
+        rot_scale=model.rotational_coefficient * rho * dr, am_scale=0.25 * math.pi * rho * dr)
 
 
 @dataclass(frozen=True)
 class WingGeometry:
     """Stage (a) of the loads: everything that depends on the wing angles only, N samples.
 
-    ``velocity`` (N, 7, 4 S): the strip fields v_n, v_c, v_nm, dv_nm/dt (4 rows of S) per
-    body-motion component (1, u, w, q, u_dot, w_dot, q_dot); ``basis`` (N, 43, 21): the 7
-    output vectors per unit of each strip sum (see the implementation notes in the source)."""
+    ``velocity`` (N, 7, 4 S): the strip fields v_n, v_c, v_nm, dv_nm/dt (4 blocks of S) per
+    body-motion component (1, u, w, q, u_dot, w_dot, q_dot); ``basis`` (N, 43, 21): the output
+    vectors (forces, moments, impulse) per unit of each strip sum."""
 
     velocity: np.ndarray
     basis: np.ndarray
@@ -400,34 +279,91 @@ def wing_geometry(model: "WingModel", angles: WingAngles,
     ``angles`` (pass ``frames`` = ``wing_frames(angles, beta)`` if already computed)."""
     fr = frames if frames is not None else wing_frames(angles, model.stroke_plane_angle_rad)
     k = model.strip_constants
-    tb = _TABLES
     n = fr.e_span.shape[0]
-    vec = np.empty((n, len(_VECTORS), 3))
-    vec[:, 0] = 0.0
-    vec[:, 1] = fr.omega_rel_rad_s
-    vec[:, 2] = fr.omega_rel_dot_rad_s2
-    vec[:, 3] = fr.e_span
-    vec[:, 4] = fr.e_chord
-    vec[:, 5] = fr.e_normal
-    vec[:, 6:10] = k.constant_vectors
-    for slots, a1, b2, a2, b1 in tb.cross:          # a x b = a_(1,2,0) b_(2,0,1) - a_(2,0,1) b_(1,2,0)
-        vec[:, slots] = vec[:, a1[0], a1[1]] * vec[:, b2[0], b2[1]] - vec[:, a2[0], a2[1]] * vec[:, b1[0], b1[1]]
-    prod = vec[:, tb.dot_a] * vec[:, tb.dot_b]
-    dots = prod[..., 0] + prod[..., 1] + prod[..., 2]                                  # (N, D)
-    t0, t1, t2 = tb.velocity
-    coef = dots[:, t0] + dots[:, t1] + dots[:, t2]                                       # (N, 7, 4, 3)
+    es, ec, en, om, omd = fr.e_span, fr.e_chord, fr.e_normal, fr.omega_rel_rad_s, fr.omega_rel_dot_rad_s2
+    h, ex, ey, ez = np.empty((4,) + es.shape)
+    h[:], ex[:], ey[:], ez[:] = model.hinge_m, (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+    # names: a_b = a x b, a_b__c = (a x b) x c; after them the dot products X_e = X . e
+    # the cross products (two dependency levels)
+    (om_es, om_ec, en_dot, omd_es, omd_ec, es_ec, es_en, ec_en, h_ec, h_en, ex_en, ez_en, ey_en, ey_es, ey_ec,
+     ey_h) = _crosses((om, es), (om, ec), (om, en), (omd, es), (omd, ec), (es, ec), (es, en), (ec, en), (h, ec),
+                      (h, en), (ex, en), (ez, en), (ey, en), (ey, es), (ey, ec), (ey, h))
+    (om_om_es, om_om_ec, h_en_dot, es_en_dot, ec_en_dot, om_es__en, om_ec__en, h_ey_en, es_ey_en, ec_ey_en,
+     ey_h__en, ey_es__en, ey_ec__en, ey_om_es, ey_om_ec) = _crosses(
+        (om, om_es), (om, om_ec), (h, en_dot), (es, en_dot), (ec, en_dot), (om_es, en), (om_ec, en), (h, ey_en),
+        (es, ey_en), (ec, ey_en), (ey_h, en), (ey_es, en), (ey_ec, en), (ey, om_es), (ey, om_ec))
+    (om_es_ec, ey_h_ec, ey_es_ec, om_es_en, ey_h_en, ey_es_en, om_ec_en, ey_ec_en, omd_es_en, om_om_es_en, om_es_en_dot,
+     omd_ec_en, om_om_ec_en, om_ec_en_dot, ey_h_en_dot, ey_om_es_en, ey_es_en_dot, ey_om_ec_en, ey_ec_en_dot,
+     om_along_es) = _dots(
+        (om_es, ec), (ey_h, ec), (ey_es, ec), (om_es, en), (ey_h, en), (ey_es, en), (om_ec, en), (ey_ec, en),
+        (omd_es, en), (om_om_es, en), (om_es, en_dot), (omd_ec, en), (om_om_ec, en), (om_ec, en_dot), (ey_h, en_dot),
+        (ey_om_es, en), (ey_es, en_dot), (ey_om_ec, en), (ey_ec, en_dot), (om, es))
+
+    # velocity coefficients on (1, r, x) per body-motion component and field: (N, 7, 4, 3)
+    coef = np.zeros((n, _N_MOTION, _N_FIELDS, 3))
+    one, r, x = 0, 1, 2
+    # (B1) v_a = V + omega_b x p_a + om x (r e_s),  p_a = h + r e_s,  V = u e_x + w_b e_z, omega_b = q e_y:
+    #      v_c = v_a . e_c = u e_c,x + w_b e_c,z + q [(e_y x h) . e_c + r (e_y x e_s) . e_c] + r (om x e_s) . e_c
+    coef[:, _MU, _VC, one], coef[:, _MW, _VC, one] = ec[:, 0], ec[:, 2]
+    coef[:, _MQ, _VC, one], coef[:, _MQ, _VC, r] = ey_h_ec, ey_es_ec
+    coef[:, _M1, _VC, r] = om_es_ec
+    #      v_n = v_a . e_n, likewise
+    coef[:, _MU, _VN, one], coef[:, _MW, _VN, one] = en[:, 0], en[:, 2]
+    coef[:, _MQ, _VN, one], coef[:, _MQ, _VN, r] = ey_h_en, ey_es_en
+    coef[:, _M1, _VN, r] = om_es_en
+    # (B7) mid-chord point p_m = p_a + x e_c, rho_m = r e_s + x e_c, relative velocity p_m_dot = om x rho_m:
+    #      v_nm = (V + omega_b x p_m + p_m_dot) . e_n = v_n + q x (e_y x e_c) . e_n + x (om x e_c) . e_n
+    coef[:, :, _VNM] = coef[:, :, _VN]
+    coef[:, _MQ, _VNM, x] = ey_ec_en
+    coef[:, _M1, _VNM, x] = om_ec_en
+    #      its rate (body axes, e_n_dot = om x e_n):
+    #      dv_nm/dt = (V_dot + omega_b_dot x p_m + omega_b x p_m_dot + omd x rho_m + om x p_m_dot) . e_n
+    #                 + (V + omega_b x p_m + p_m_dot) . e_n_dot
+    coef[:, _MUD:_MQD + 1, _VNM_RATE] = coef[:, _MU:_MQ + 1, _VNM]    # V_dot + omega_b_dot x p_m: as V, omega_b in v_nm
+    coef[:, _MU, _VNM_RATE, one], coef[:, _MW, _VNM_RATE, one] = en_dot[:, 0], en_dot[:, 2]   # V . e_n_dot
+    coef[:, _MQ, _VNM_RATE, one] = ey_h_en_dot                                             # (e_y x h) . e_n_dot
+    coef[:, _MQ, _VNM_RATE, r] = ey_om_es_en + ey_es_en_dot     # (e_y x (om x e_s)) . e_n + (e_y x e_s) . e_n_dot
+    coef[:, _MQ, _VNM_RATE, x] = ey_om_ec_en + ey_ec_en_dot
+    coef[:, _M1, _VNM_RATE, r] = omd_es_en + om_om_es_en + om_es_en_dot   # (omd x e_s + om x (om x e_s)) . e_n + (om x e_s) . e_n_dot
+    coef[:, _M1, _VNM_RATE, x] = omd_ec_en + om_om_ec_en + om_ec_en_dot
     a = k.affine
     velocity = coef[..., 0, None] * a[0] + coef[..., 1, None] * a[1] + coef[..., 2, None] * a[2]
-    scales = np.empty((n, len(_SCALES)))
-    scales[:, 0] = 1.0
-    scales[:, 1] = -1.0
-    np.multiply(dots[:, tb.scale_rot], k.rot_scale, out=scales[:, 2:4])
-    scales[:, 4] = -k.am_scale
-    scales[:, 5] = k.am_scale
-    basis = np.zeros((n, _N_COEF * len(_OUTPUTS), 3))                                   # (N, 43 x 7, 3)
-    basis[:, tb.basis_slots] = (vec[:, tb.basis_u[0]] + vec[:, tb.basis_u[1]]) * scales[:, tb.basis_scale, None]
-    return WingGeometry(velocity.reshape(n, len(_MOTION), len(_FIELDS) * k.n_strips),
-                        basis.reshape(n, _N_COEF, _N_OUT))
+
+    # output vectors per unit strip sum: basis[:, sum, output] = scale * vector, (N, 43 sums, 7 outputs, 3)
+    one_n = np.ones((n, 1))
+    # (B6) C_rot rho dr times the om part of Omega_s = (om + q e_y) . e_s, and per unit q (e_y . e_s)
+    rot_om, rot_q = k.rot_scale * om_along_es[:, None], k.rot_scale * es[:, 1, None]
+    am = np.full((n, 1), -k.am_scale)                            # -m_a / c^2 (B9)
+    entries = [
+        # (B4, B5) translational: F_tr = sum f_c e_c + sum f_n e_n, applied at p_a + a e_c:
+        #      M_tr = h x F_tr + sum r f_c (e_s x e_c) + sum r f_n (e_s x e_n) + sum a f_n (e_c x e_n)
+        (_sum(_FC, _W1), _F_TR, one_n, ec), (_sum(_FC, _W1), _M_TR, one_n, h_ec),
+        (_sum(_FC, _WR), _M_TR, one_n, es_ec),
+        (_sum(_MINUS_FN, _W1), _F_TR, one_n, -en), (_sum(_MINUS_FN, _W1), _M_TR, one_n, -h_en),
+        (_sum(_MINUS_FN, _WR), _M_TR, one_n, -es_en), (_sum(_MINUS_XCP_FN, _W1), _M_TR, one_n, -ec_en),
+        # (B6) rotational: f_rot = C_rot rho c^2 dr v_c Omega_s along e_n at p_m:
+        #      F_rot = C_rot rho dr Omega_s sum c^2 v_c e_n,  M_rot = sum p_m x f_rot e_n
+        (_sum(_VC, _WC2), _F_ROT, rot_om, en), (_sum(_VC, _WC2), _M_ROT, rot_om, h_en),
+        (_sum(_VC, _WC2R), _M_ROT, rot_om, es_en), (_sum(_VC, _WC2X), _M_ROT, rot_om, ec_en),
+        (_Q_VC_C2, _F_ROT, rot_q, en), (_Q_VC_C2, _M_ROT, rot_q, h_en),
+        (_Q_VC_C2R, _M_ROT, rot_q, es_en), (_Q_VC_C2X, _M_ROT, rot_q, ec_en),
+        # (B8) added-mass impulse P_s = m_a v_nm e_n, m_a = pi rho c^2 dr / 4 (2-D flat plate)
+        (_sum(_VNM, _WC2), _P_AM, am, -en),
+        # (B9) F_s = -(dP_s/dt + omega_b x P_s) = -m_a [dv_nm/dt e_n + v_nm (e_n_dot + q e_y x e_n)],
+        #      M_s = p_m x F_s - v_m x P_s,  v_m x e_n = u e_x x e_n + w_b e_z x e_n + q (e_y x p_m) x e_n
+        #                                                + (om x rho_m) x e_n
+        (_sum(_VNM_RATE, _WC2), _F_AM, am, en), (_sum(_VNM_RATE, _WC2), _M_AM, am, h_en),
+        (_sum(_VNM_RATE, _WC2R), _M_AM, am, es_en), (_sum(_VNM_RATE, _WC2X), _M_AM, am, ec_en),
+        (_sum(_VNM, _WC2), _F_AM, am, en_dot), (_sum(_VNM, _WC2), _M_AM, am, h_en_dot),
+        (_sum(_VNM, _WC2R), _M_AM, am, es_en_dot + om_es__en), (_sum(_VNM, _WC2X), _M_AM, am, ec_en_dot + om_ec__en),
+        (_Q_VNM_C2, _F_AM, am, ey_en), (_Q_VNM_C2, _M_AM, am, h_ey_en + ey_h__en),
+        (_Q_VNM_C2R, _M_AM, am, es_ey_en + ey_es__en), (_Q_VNM_C2X, _M_AM, am, ec_ey_en + ey_ec__en),
+        (_U_VNM_C2, _M_AM, am, ex_en), (_W_VNM_C2, _M_AM, am, ez_en),
+    ]
+    sums, outputs, scales, vectors = zip(*entries)
+    basis = np.zeros((n, _N_COEF, _N_OUT, 3))
+    basis[:, list(sums), list(outputs)] = (np.array(scales) * np.array(vectors)).transpose(1, 0, 2)
+    return WingGeometry(velocity.reshape(n, _N_MOTION, _N_FIELDS * k.n_strips), basis.reshape(n, _N_COEF, 3 * _N_OUT))
 
 
 def body_motion_components(body: BodyMotion) -> np.ndarray:
@@ -454,39 +390,42 @@ def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np
     s = k.n_strips
     n_geom = len(geometry)
     b = max(n_geom, motion.shape[0])
-    buf = np.empty((b, len(_SUM_ROWS), s))
+    strip = np.empty((b, _N_ROWS, s))                     # rows: v_n, v_c, v_nm, dv_nm/dt, f_c, -f_n, -a f_n
+    # (B1, B7) the strip velocities: body motion times the velocity coefficients
     if n_geom == 1 and b == 1:
-        np.matmul(motion, geometry.velocity[0], out=buf.reshape(1, -1)[:, :4 * s])
+        np.matmul(motion, geometry.velocity[0], out=strip.reshape(1, -1)[:, :_N_FIELDS * s])
     elif n_geom == 1:
-        buf[:, :4] = np.matmul(motion, geometry.velocity[0]).reshape(b, 4, s)
+        strip[:, :_N_FIELDS] = np.matmul(motion, geometry.velocity[0]).reshape(b, _N_FIELDS, s)
     else:
-        buf[:, :4] = np.matmul(motion[:, None, :], geometry.velocity).reshape(b, 4, s)
-    v_n, v_c = buf[:, 0], buf[:, 1]
+        strip[:, :_N_FIELDS] = np.matmul(motion[:, None, :], geometry.velocity).reshape(b, _N_FIELDS, s)
+    v_n, v_c = strip[:, _VN], strip[:, _VC]
     speed = np.hypot(v_c, v_n)
-    abs_vel = np.abs(buf[:, 0:2])
-    alpha = np.arctan2(abs_vel[:, 0], abs_vel[:, 1])
-    signs = np.sign(buf[:, 0:2])
-    # lift normal to v on the side opposing v_n (side = -sgn(v_n) sgn(v_c)), drag along -v;
-    # 0.5 rho |v|^2 c dr / |v| = 0.5 rho |v| c dr
+    # (B2) angle of attack in [0, 90 deg]: a trailing-edge-first strip is a plate with its edges swapped
+    alpha = np.arctan2(np.abs(v_n), np.abs(v_c))
+    # (B3, B4) lift normal to v on the side opposing v_n (sign -sgn(v_n) sgn(v_c) on (-v_n, v_c)
+    # / |v|), drag along -v / |v|; magnitudes 1/2 rho |v|^2 c dr C, so per unit |v|: 1/2 rho |v| c dr C
     q_half = speed * k.half_rho_c_dr
-    lift = q_half * lift_coefficient(alpha) * (signs[:, 0] * signs[:, 1])
+    lift = q_half * lift_coefficient(alpha) * (np.sign(v_n) * np.sign(v_c))
     drag = q_half * drag_coefficient(alpha)
-    f_c, minus_f_n = buf[:, 4], buf[:, 5]
-    np.multiply(lift, v_n, out=f_c)
+    f_c, minus_f_n = strip[:, _FC], strip[:, _MINUS_FN]
+    np.multiply(lift, v_n, out=f_c)                       # f_c = L v_n - D v_c
     f_c -= drag * v_c
-    np.multiply(lift, v_c, out=minus_f_n)
+    np.multiply(lift, v_c, out=minus_f_n)                 # f_n = -L v_c - D v_n
     minus_f_n += drag * v_n
-    # centre of pressure x_cp = 1/4 + slope alpha (chords) from the effective leading edge, i.e.
-    # x0 - x_cp (LE first, v_c >= 0) or x0 - (1 - x_cp) from the axis (v_c = -0.0 or +0.0 gives
-    # alpha = 90 deg, where both are x0 - 1/2: the sign of a zero does not matter)
+    # (B5) centre of pressure x_cp = 1/4 + slope alpha (chords) from the effective leading edge, at
+    # the arm a = x0 - x_cp (v_c >= 0) or x0 - (1 - x_cp) (v_c < 0) chords from the axis along e_c
+    # (v_c = +-0 gives alpha = 90 deg, where both are x0 - 1/2: the sign of a zero does not matter)
     arm = np.copysign(k.quarter_chord - k.cp_slope_chord * alpha, v_c)
     arm += k.arm_mid_chord
-    np.multiply(arm, minus_f_n, out=buf[:, 6])                            # -x_cp f_n, x_cp from the axis
+    np.multiply(arm, minus_f_n, out=strip[:, _MINUS_XCP_FN])
+    # strip sums, the q, u, w products of (B6, B9), and the outputs (see wing_geometry)
     coef = np.empty((b, _N_COEF))
-    sums = coef[:, :_N_SUMS].reshape(b, len(_SUM_ROWS), len(_WEIGHTS))
-    np.matmul(buf, k.weights, out=sums)
-    coef[:, _N_SUMS:_N_SUMS + 6].reshape(b, 2, 3)[...] = sums[:, 1:3, 2:5] * motion[:, 3, None, None]
-    coef[:, _N_SUMS + 6:] = motion[:, 1:3] * sums[:, 2, 2:3]
+    sums = coef[:, :_N_SUMS].reshape(b, _N_ROWS, _N_WEIGHTS)
+    np.matmul(strip, k.weights, out=sums)
+    q = motion[:, _MQ, None]
+    coef[:, _Q_VC_C2:_Q_VC_C2X + 1] = sums[:, _VC, _WC2:] * q
+    coef[:, _Q_VNM_C2:_Q_VNM_C2X + 1] = sums[:, _VNM, _WC2:] * q
+    coef[:, _U_VNM_C2:_W_VNM_C2 + 1] = motion[:, _MU:_MW + 1] * sums[:, _VNM, _WC2, None]
     if n_geom == 1:
         return np.matmul(coef, geometry.basis[0])
     return np.matmul(coef[:, None, :], geometry.basis)[:, 0]
