@@ -111,9 +111,6 @@ class _Floats(_Columns):
     def split(self, y: np.ndarray) -> tuple:
         return tuple(np.reshape(y, N_STATE).tolist())
 
-    def join(self, cols: tuple) -> np.ndarray:
-        return np.array(cols)
-
 
 _FLOATS = _Floats(math.cos, math.sin)
 _ARRAYS = _Columns(np.cos, np.sin)
@@ -205,15 +202,6 @@ def rk4_step(system: BodyWingSystem, t_s: float, y, dt_s: float, loads: Loads | 
     cols = _columns_for(_batch_size(y))
     out = cols.join(_rk4(system, cols, float(t_s), float(dt_s), cols.split(y), loads))
     return out.reshape(y.shape)
-
-
-def step_loads(system: BodyWingSystem, step: int, y, strategy: str = DEFAULT_LOAD_STRATEGY) -> Loads:
-    """The loads of step ``step`` at its start for the state(s) ``y``: the held load of a held
-    strategy, or for "monolithic" the RHS load at (t_k, y_k) (its first stage; recorded)."""
-    _check_strategy(strategy)
-    if strategy == "monolithic":
-        return pair_loads(system, step * system.dt_s, y)
-    return pair_loads(system, kinematics_time_s(system, step, strategy), y)
 
 
 # ---------------------------------------------------------------------------------------------
