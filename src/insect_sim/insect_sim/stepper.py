@@ -151,19 +151,15 @@ def pair_loads(system: BodyWingSystem, t_s: float, y) -> Loads:
     return _pair_loads(system, cols, t_s, u, w, q)
 
 
-def _rates(system: BodyWingSystem, cols: _Columns, terms: tuple, y: tuple, fx, fz, my) -> tuple:
-    """dy/dt of the state columns ``y`` with the loads given and the phase terms looked up."""
+def _stage(system: BodyWingSystem, cols: _Columns, t_s: float, terms: tuple, y: tuple,
+           loads: Loads | None) -> tuple:
+    """dy/dt of the state columns ``y`` at ``t_s`` (phase ``terms`` looked up), the loads held
+    or, if None, evaluated at (t_s, y) (monolithic)."""
     u, w, q, th = y[0], y[1], y[2], y[3]
+    fx, fz, my = loads if loads is not None else _pair_loads(system, cols, t_s, u, w, q)
     c, s = cols.cos(th), cols.sin(th)
     ud, wd, qd = accelerations(terms, system.mass_total_kg, system.gravity_m_s2, u, w, q, c, s, fx, fz, my)
     return ud, wd, qd, q, u * c + w * s, -u * s + w * c
-
-
-def _stage(system: BodyWingSystem, cols: _Columns, t_s: float, terms: tuple, y: tuple,
-           loads: Loads | None) -> tuple:
-    if loads is None:                     # monolithic: the loads of this stage's state and time
-        loads = _pair_loads(system, cols, t_s, y[0], y[1], y[2])
-    return _rates(system, cols, terms, y, *loads)
 
 
 def rhs(system: BodyWingSystem, t_s: float, y, loads: Loads | None = None) -> np.ndarray:
@@ -295,7 +291,7 @@ def simulate(system: BodyWingSystem, y0, wingbeats: float | None = None, steps: 
         if idx.size == 0:
             break
         cols = _columns_for(idx.size)
-        ya = y[idx]
+        ya = y if idx.size == n_traj else y[idx]
         ycols = cols.split(ya.T)
         t_load = kinematics_time_s(system, k0 + k, strategy) if held else t
         loads = _pair_loads(system, cols, t_load, ycols[0], ycols[1], ycols[2])
@@ -306,7 +302,11 @@ def simulate(system: BodyWingSystem, y0, wingbeats: float | None = None, steps: 
                 rec.add(b, t, ya[i], (loads[0][i], loads[1][i], loads[2][i]), dev[b])
         if k == n_steps:
             break
-        y[idx] = cols.join(_rk4(system, cols, t, dt, ycols, loads if held else None)).T
+        y_next = cols.join(_rk4(system, cols, t, dt, ycols, loads if held else None)).T
+        if idx.size == n_traj:
+            y = y_next.reshape(n_traj, N_STATE)
+        else:
+            y[idx] = y_next
         if progress is not None and (k + 1) % spw == 0:
             progress((k + 1) // spw, n_steps // spw)
     results = rec.results(scheme_name(strategy), system.insect.name, spw, n_steps, mon)
