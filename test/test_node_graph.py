@@ -19,7 +19,7 @@ import numpy as np
 from insect_aero.kinematics import wing_angles
 from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
                                      TOPIC_STATE)
-from insect_sim.dynamics.coupling import advance, aero_sample, kinematics_time_s
+from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, apply_request, parse_request
 from insect_sim.graph.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph
 from insect_sim.graph.sim_setup import build_setup

@@ -19,7 +19,7 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 
-from insect_sim.dynamics.coupling import DEFAULT_LOAD_MODE
+from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
 from insect_sim.graph.contract import DEFAULT_STEPS_PER_WINGBEAT
 from insect_stability.online_estimator import DEFAULT_METHOD
 
@@ -198,7 +198,7 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
 
 def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEAT, max_steps: int = 0,
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
-                load_mode: str = DEFAULT_LOAD_MODE, estimator_method: str = DEFAULT_METHOD,
+                load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
 

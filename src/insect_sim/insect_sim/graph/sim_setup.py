@@ -10,8 +10,8 @@ from insect_aero.insects import InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales
 from insect_stability.trim import TrimResult, solve_trim
 
-from insect_sim.dynamics.coupling import DEFAULT_LOAD_MODE, LOAD_MODES
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
+from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, HELD_STRATEGIES
 from insect_sim.graph.contract import DEFAULT_INSECT, DEFAULT_STEPS_PER_WINGBEAT
 
 
@@ -28,8 +28,8 @@ class SimulationSetup:
 
 
 def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
-    if load_mode not in LOAD_MODES:
-        raise ValueError(f"load_mode must be one of {LOAD_MODES}, got {load_mode!r}")
+    if load_mode not in HELD_STRATEGIES:
+        raise ValueError(f"load_mode must be one of {HELD_STRATEGIES}, got {load_mode!r}")
     insect = load_insect(insect_name)
     trim = solve_trim(insect).require()
     return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
@@ -42,8 +42,8 @@ def declare_simulation_parameters(node) -> SimulationSetup:
     """
     insect = declare_insect(node)
     steps = declare_steps_per_wingbeat(node)
-    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_MODE, ParameterDescriptor(
-        description=f"kinematics sample time of the held loads: one of {LOAD_MODES}", read_only=True)).value
+    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
+        description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}", read_only=True)).value
     return build_setup(insect, steps, mode)
 
 

@@ -2,7 +2,7 @@
 
 Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the aero node's loads
 of step k; ``advance`` (the same function as the in-process coupled scheme,
-:func:`insect_sim.dynamics.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
+:func:`insect_sim.dynamics.stepper.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
 kinematics and aero publishers, are there), stops after ``max_steps`` (if > 0), and reports a
 node that stops answering (no loads within ``step_timeout_s``) instead of waiting forever.
@@ -39,10 +39,10 @@ from insect_sim.graph.process import run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
-from insect_sim.dynamics.coupling import AeroSample, advance
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, DisturbanceRequest, apply_request, parse_request
 from insect_sim.dynamics.disturbances import DisturbanceError
 from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.stepper import AeroSample, advance
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
 from insect_sim.graph.sim_setup import declare_simulation_parameters
