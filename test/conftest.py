@@ -1,8 +1,8 @@
 """Shared fixtures of the integration tests (test/).
 
-- ``ros_env``: an environment for ROS runs of one test, with its own ``ROS_DOMAIN_ID`` (set in
-  this process too, so in-process nodes and child processes meet), localhost-only discovery,
-  Fast DDS, and ``AMENT_PREFIX_PATH`` holding the venv.
+``ros_domain``, ``ros_domains`` and ``ros_env`` (a held domain id and the environment of ROS runs
+in it) come from the root conftest.py, shared with src/*/test/.
+
 - ``ros_context``: a private, initialised ``rclpy.Context`` in that domain, shut down afterwards.
 - ``child_process``: starts Python child processes (this interpreter, i.e. the venv's), reads
   their output in the background, waits for lines with a deadline, and stops them by PID at the
@@ -12,43 +12,15 @@
 The tests run with the venv's python (scripts/hover.sh test), so ``sys.executable`` and
 ``sys.prefix`` are the venv's.
 """
-import os
-import sys
 import time
-import zlib
 from pathlib import Path
 
 import pytest
 
 # one child-process helper for all tests (the package tests in src/*/test use it too)
-from insect_sim.recording.testing import Child
+from support.processes import Child
 
 REPO = Path(__file__).resolve().parents[1]
-VENV = Path(sys.prefix)
-
-
-def _domain_id(nodeid: str) -> int:
-    """A domain id in 1..100 from the test id and this process, so that tests (and concurrent
-    test runs) rarely share one."""
-    return 1 + zlib.crc32(f'{nodeid}:{os.getpid()}'.encode()) % 100
-
-
-@pytest.fixture
-def ros_env(request, monkeypatch) -> dict:
-    """Environment dict for ROS processes of this test (also applied to os.environ)."""
-    settings = {
-        'ROS_DOMAIN_ID': str(_domain_id(request.node.nodeid)),
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
-        'PYTHONUNBUFFERED': '1',
-    }
-    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    if str(VENV) not in prefixes:
-        prefixes.insert(0, str(VENV))
-    settings['AMENT_PREFIX_PATH'] = os.pathsep.join(prefixes)
-    for key, value in settings.items():
-        monkeypatch.setenv(key, value)
-    return dict(os.environ)
 
 
 @pytest.fixture

@@ -168,7 +168,7 @@ def _bag_states(path):
             for m in read_ros2_messages(str(path), topics=[TOPIC_STATE])]
 
 
-def test_two_recorded_runs_are_identical(ros_env, tmp_path):
+def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
     steps = 10 * SPW
     script = [{"at_step": SPW, "values": {"dw_nd": 0.005}},
               {"at_step": 5 * SPW + 7, "values": {"impulse_m_n_m_s": 1e-12}}]
@@ -177,7 +177,7 @@ def test_two_recorded_runs_are_identical(ros_env, tmp_path):
         path = tmp_path / f"run{i}.mcap"
         specs = hover_graph("hoverfly", SPW, steps, script, record=str(path), estimator=False)
         # each run in its own domain: nothing of the first run's graph can reach the second
-        env = {**ros_env, "ROS_DOMAIN_ID": str((int(ros_env["ROS_DOMAIN_ID"]) + 100 * i) % 230)}
+        env = {**ros_env, "ROS_DOMAIN_ID": str(ros_domains())}
         result = Launcher(specs, env=env, echo=lambda line: None).run(timeout_s=120)
         assert result.exit_code == 0, result.message
         runs.append(_bag_states(path))

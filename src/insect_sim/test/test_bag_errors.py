@@ -10,7 +10,7 @@ from insect_sim.recording import bag_io
 from insect_sim.recording.bag_io import BagError, BagWriter, open_bag, recover_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from insect_sim.recording.testing import REPO, ros_env
+from support.processes import REPO
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
 
@@ -33,9 +33,9 @@ def _good_bag(path, count=3000, chunk_size=4096):
     return path
 
 
-def _player(bag, *extra, domain=75):
+def _player(bag, env, *extra):
     return subprocess.run([sys.executable, '-m', 'insect_sim.nodes.player_node', str(bag),
-                           '--fast', *extra], env=ros_env(domain), cwd=REPO,
+                           '--fast', *extra], env=env, cwd=REPO,
                           capture_output=True, text=True, timeout=20)
 
 
@@ -104,19 +104,19 @@ def test_non_ros_mcap_is_refused(tmp_path, profile, schema_encoding, message_enc
         open_bag(path)
 
 
-def test_player_rejects_bad_files_before_publishing(tmp_path):
+def test_player_rejects_bad_files_before_publishing(tmp_path, ros_env):
     good = _good_bag(tmp_path / 'good.mcap')
     bad = tmp_path / 'bad.mcap'
     bad.write_bytes(good.read_bytes()[:-5000])
-    result = _player(bad)
+    result = _player(bad, ros_env)
     assert result.returncode == 2
     assert f'player: error: {bad}: truncated MCAP file' in result.stderr
     assert 'playing' not in result.stdout and 'published' not in result.stdout
 
 
-def test_player_unknown_topic_lists_the_topics(tmp_path):
+def test_player_unknown_topic_lists_the_topics(tmp_path, ros_env):
     good = _good_bag(tmp_path / 'good.mcap', count=10)
-    result = _player(good, '--topics', '/a', '/nope')
+    result = _player(good, ros_env, '--topics', '/a', '/nope')
     assert result.returncode == 2
     assert "no topic '/nope' in the bag" in result.stderr
     assert f'/a  ({TYPE}, 5 messages)' in result.stderr
@@ -124,7 +124,7 @@ def test_player_unknown_topic_lists_the_topics(tmp_path):
     assert 'playing' not in result.stdout
 
 
-def test_recover_writes_nothing_from_a_corrupt_file(tmp_path):
+def test_recover_writes_nothing_from_a_corrupt_file(tmp_path, ros_env):
     data = bytearray(_good_bag(tmp_path / 'good.mcap').read_bytes())
     data[len(data) // 3] ^= 0xFF
     bad = tmp_path / 'bad.mcap'
@@ -134,7 +134,7 @@ def test_recover_writes_nothing_from_a_corrupt_file(tmp_path):
         recover_bag(bad, out)
     assert not out.exists()
     result = subprocess.run([sys.executable, '-m', 'insect_sim.cli', 'recover-bag', str(bad),
-                             str(out)], env=ros_env(75), cwd=REPO, capture_output=True,
+                             str(out)], env=ros_env, cwd=REPO, capture_output=True,
                             text=True, timeout=20)
     assert result.returncode == 2 and f'{bad}: corrupt MCAP file' in result.stderr
     assert not out.exists()

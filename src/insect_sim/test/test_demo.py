@@ -6,15 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-from insect_sim.recording.testing import ros_env
-
-DOMAIN = 48
 
 
-def test_demo_end_to_end(tmp_path):
+def test_demo_end_to_end(tmp_path, ros_env):
     out = tmp_path / "demo"
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--segment-wingbeats", "4",
-                           "--out", str(out)], env=ros_env(DOMAIN), capture_output=True, text=True, timeout=170)
+                           "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=170)
     assert proc.returncode == 0, proc.stderr[-3000:]
     for k in range(1, 5):
         assert f"[demo {k}/4]" in proc.stderr
@@ -36,10 +33,10 @@ def test_demo_end_to_end(tmp_path):
         assert path.is_file() and path.stat().st_size > 10_000, image
 
 
-def test_demo_unknown_insect_is_refused(tmp_path):
+def test_demo_unknown_insect_is_refused(tmp_path, ros_env):
     out = tmp_path / "demo"
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--insect", "no_such_insect",
-                           "--out", str(out)], env=ros_env(DOMAIN), capture_output=True, text=True, timeout=60)
+                           "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "insect-hover demo: error:" in proc.stderr and "no_such_insect" in proc.stderr
     assert not out.exists()

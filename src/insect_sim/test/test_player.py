@@ -8,7 +8,7 @@ import pytest
 from insect_sim.recording.bag_io import BagWriter, open_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from insect_sim.recording.testing import Children, ros_env
+from support.processes import Children
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
@@ -84,11 +84,12 @@ class _Subscriber:
 
 
 @pytest.fixture
-def subscriber_factory():
+def subscriber_factory(ros_domain):
+    """Subscribers in the test's domain, closed before the domain id is given back."""
     made = []
 
-    def make(domain_id, topics):
-        made.append(_Subscriber(domain_id, topics))
+    def make(topics):
+        made.append(_Subscriber(ros_domain, topics))
         return made[-1]
     yield make
     for sub in made:
@@ -107,11 +108,11 @@ def _stamp_ns(clock_bytes: bytes) -> int:
     return sec * 10**9 + nsec
 
 
-def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path,
+def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path, ros_env,
                                                                          subscriber_factory):
     bag = _bag(tmp_path / 'in.mcap', 4000)
-    sub = subscriber_factory(70, ['/a', '/b', '/clock'])
-    with Children(ros_env(70)) as children:
+    sub = subscriber_factory(['/a', '/b', '/clock'])
+    with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--fast', '--wait-for-subscribers', 1)
         sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
         assert player.wait() == 0, player.output()
@@ -127,10 +128,10 @@ def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path,
     assert 'published 4000 messages on 2 topics (+2000 /clock)' in player.output()
 
 
-def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, subscriber_factory):
+def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, ros_env, subscriber_factory):
     bag = _bag(tmp_path / 'in.mcap', 200, with_clock=True)  # 0.1 s of simulated time
-    sub = subscriber_factory(71, ['/a', '/b', '/clock'])
-    with Children(ros_env(71)) as children:
+    sub = subscriber_factory(['/a', '/b', '/clock'])
+    with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--rate', 4, '--topics', '/a', '/clock',
                                 '--wait-for-subscribers', 1)
         sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
@@ -146,11 +147,11 @@ def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, subscriber_
         (i + 1) * 1_000_000 for i in range(100)]
 
 
-def test_record_of_a_replay_equals_the_bag(tmp_path):
+def test_record_of_a_replay_equals_the_bag(tmp_path, ros_env):
     """play -> recorder process -> the same messages, order and log times (sim time)."""
     source = _bag(tmp_path / 'in.mcap', 1000, with_clock=True)
     copy = tmp_path / 'copy.mcap'
-    with Children(ros_env(72)) as children:
+    with Children(ros_env) as children:
         recorder = children.start('-m', 'insect_sim.nodes.recorder_node', copy)
         recorder.wait_for_line('recorder: recording')
         player = children.start(*PLAYER, source, '--fast', '--wait-for-subscribers', 1)

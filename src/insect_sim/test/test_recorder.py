@@ -11,7 +11,7 @@ from mcap_ros2.decoder import DecoderFactory
 from insect_sim.benchmarks_recorder import CLOCK_DT_NS, default_kind, payload_type
 from insect_sim.recording.bag_io import BagError, open_bag, recover_bag
 from insect_sim.recording.qos import profiles_from_yaml
-from insect_sim.recording.testing import Children, ros_env
+from support.processes import Children
 
 RECORDER = ('-m', 'insect_sim.nodes.recorder_node')
 
@@ -33,10 +33,10 @@ def _index(kind_message) -> int:
     return int(kind_message.wrench.force.x)
 
 
-def test_records_every_message_with_sim_time_and_complete_schemas(tmp_path):
+def test_records_every_message_with_sim_time_and_complete_schemas(tmp_path, ros_env):
     bag = tmp_path / 'run.mcap'
     count, topics, clock_every = 3000, 3, 10
-    with Children(ros_env(66)) as children:
+    with Children(ros_env) as children:
         recorder = children.start(*RECORDER, bag)
         recorder.wait_for_line('recorder: recording')
         publisher = _publisher(children, count, topics, clock_every)
@@ -86,9 +86,9 @@ def test_records_every_message_with_sim_time_and_complete_schemas(tmp_path):
         assert per_topic[f'/bench/topic{i}'] == list(range(i, count, topics))  # order kept
 
 
-def test_sigterm_finalises_the_file(tmp_path):
+def test_sigterm_finalises_the_file(tmp_path, ros_env):
     bag = tmp_path / 'term.mcap'
-    with Children(ros_env(67)) as children:
+    with Children(ros_env) as children:
         recorder = children.start(*RECORDER, bag)
         recorder.wait_for_line('recorder: recording')
         publisher = _publisher(children, 500, 2)
@@ -101,9 +101,9 @@ def test_sigterm_finalises_the_file(tmp_path):
         assert make_reader(stream).get_summary().statistics.message_count == 500
 
 
-def test_sigkill_leaves_complete_chunks_readable(tmp_path):
+def test_sigkill_leaves_complete_chunks_readable(tmp_path, ros_env):
     bag = tmp_path / 'killed.mcap'
-    with Children(ros_env(68)) as children:
+    with Children(ros_env) as children:
         recorder = children.start(*RECORDER, bag, '--chunk-size', 4096)
         recorder.wait_for_line('recorder: recording')
         publisher = _publisher(children, 2000, 1)
@@ -131,10 +131,10 @@ def test_sigkill_leaves_complete_chunks_readable(tmp_path):
     assert ks == list(range(partial.message_count))  # a prefix of what was published
 
 
-def test_refuses_an_existing_file_before_anything(tmp_path):
+def test_refuses_an_existing_file_before_anything(tmp_path, ros_env):
     bag = tmp_path / 'exists.mcap'
     bag.write_bytes(b'previous run')
-    with Children(ros_env(69)) as children:
+    with Children(ros_env) as children:
         recorder = children.start(*RECORDER, bag)
         assert recorder.wait() == 2
         assert f'{bag}: file exists (use --overwrite' in recorder.output()

@@ -9,11 +9,10 @@ import numpy as np
 
 from insect_sim import analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
-from insect_sim.recording.testing import Children, ros_env
+from support.processes import Children
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"
-DOMAIN = 47
 INPUTS = ("/clock", "/insect/body_state", "/insect/disturbance_events")
 
 
@@ -61,13 +60,13 @@ class _ReportSubscriber:
         rclpy.try_shutdown(context=self.context)
 
 
-def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues():
+def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues(ros_domain, ros_env):
     streams, _bag = analyze_bag_cli.read_streams(SAMPLE)
     recorded = streams.identified
     assert len(recorded) >= 10
-    sub = _ReportSubscriber(DOMAIN)
+    sub = _ReportSubscriber(ros_domain)
     try:
-        with Children(ros_env(DOMAIN)) as children:
+        with Children(ros_env) as children:
             estimator = children.start("-m", "insect_stability.nodes.estimator_node", "--ros-args",
                                        "-p", "insect:=hoverfly", "-p", "steps_per_wingbeat:=64")
             estimator.wait_for_line(r"estimator for hoverfly", timeout_s=30)

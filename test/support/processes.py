@@ -1,7 +1,8 @@
-"""Process helpers for the recorder/player tests and benchmarks (no rclpy here).
+"""Process helpers of the tests (no rclpy here).
 
-- :func:`ros_env`: an environment for ROS child processes in one domain, localhost discovery,
-  Fast DDS, the venv on ``AMENT_PREFIX_PATH``.
+- :func:`ros_env`: an environment for ROS child processes in one domain (one allocated by
+  :mod:`support.ros_domains`, through the ``ros_env`` fixture of the root conftest.py),
+  localhost discovery, Fast DDS, the venv on ``AMENT_PREFIX_PATH``.
 - :class:`Child`: a Python child process whose output is read in the background; wait for a
   line with a deadline, signal it and wait for its exit code with a deadline, stop it by PID.
 """
@@ -17,7 +18,7 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[4]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
