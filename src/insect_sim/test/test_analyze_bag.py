@@ -1,6 +1,8 @@
 """`insect-hover analyze-bag` on the sample bag: JSON keys, the offline estimate equal to the live
-one recorded in the bag, PNGs written; bad input (corrupt, truncated, non-MCAP, non-ROS MCAP,
+one recorded in the bag (within the measured rounding sensitivity: the bag may come from another
+machine), PNGs written; bad input (corrupt, truncated, non-MCAP, non-ROS MCAP,
 unknown topic, wrong insect) gets a clear error and writes nothing."""
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -8,8 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from insect_aero.insects import load_insect
 from insect_sim import analyze_bag_cli
 from insect_sim.cli import main as cli_main
+from insect_stability.bag_analysis import (AGREEMENT_TOLERANCE, VERDICT_DIFFERENT, VERDICT_IDENTICAL,
+                                           VERDICT_WITHIN_ROUNDING, live_comparison)
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"
@@ -49,21 +54,62 @@ def test_json_keys_and_files(json_run):
 
 
 def test_offline_estimate_equals_the_live_one_in_the_bag(json_run):
+    """The live numbers were recorded in the bag, possibly on another machine: compared within
+    the measured rounding sensitivity (AGREEMENT_TOLERANCE; see
+    test_the_tolerance_separates_rounding_from_a_real_difference), integers exactly."""
     _code, doc, _out = json_run
     live = doc["live_vs_offline"]
     assert live["method"] == "stroboscopic"
-    assert live["identical"] and live["matched"] == live["live_reports"] >= 10
-    assert live["max_relative_difference"] <= 1e-12
+    assert live["agree"] and live["verdict"] in (VERDICT_IDENTICAL, VERDICT_WITHIN_ROUNDING)
+    assert live["matched"] == live["live_reports"] >= 10 and live["differing_stamps_ns"] == []
+    assert live["tolerance_relative"] == AGREEMENT_TOLERANCE
+    assert live["max_relative_difference"] <= AGREEMENT_TOLERANCE
+    assert live["max_a_matrix_relative_difference"] <= AGREEMENT_TOLERANCE
     # independently of the comparison code: the bag's last live report against the offline modes
     streams, _bag = analyze_bag_cli.read_streams(SAMPLE)
     last = streams.identified[-1]
     offline = [complex(*z) for z in doc["identified"]["stroboscopic"]["eigenvalues_Uc"]]
-    offline_modes = [z for z in offline if z.imag >= 0.0]
-    np.testing.assert_allclose(np.array(offline_modes), np.array(last.eigenvalues_uc), rtol=0, atol=1e-12)
-    # the derivative-based eigenvalues are the bag's own report
-    deriv = [complex(*z) for z in doc["derivatives"]["eigenvalues_Uc"]]
-    np.testing.assert_allclose(np.array([z for z in deriv if z.imag >= 0]),
-                               np.array(streams.derivatives[-1].eigenvalues_uc), atol=1e-12)
+    offline_modes = np.array([z for z in offline if z.imag >= 0.0])
+    assert doc["identified"]["stroboscopic"]["n_samples"] == last.n_samples
+    assert doc["identified"]["stroboscopic"]["converged"] == last.converged
+    scale = np.max(np.abs(offline_modes))
+    np.testing.assert_allclose(offline_modes, np.array(last.eigenvalues_uc), rtol=0,
+                               atol=AGREEMENT_TOLERANCE * scale)
+    # the derivative-based eigenvalues are the eigenvalues of the bag's own derivative A, computed
+    # now: measured 1-ulp sensitivity of those eigenvalues to A, 9.4e-16 relative (20 draws);
+    # 1e-12 relative is ~1000x that
+    deriv = np.array([complex(*z) for z in doc["derivatives"]["eigenvalues_Uc"]])
+    deriv = deriv[deriv.imag >= 0]
+    np.testing.assert_allclose(deriv, np.array(streams.derivatives[-1].eigenvalues_uc), rtol=0,
+                               atol=1e-12 * np.max(np.abs(deriv)))
+
+
+def _perturbed(streams, dx_nd):
+    return dataclasses.replace(streams, states=dataclasses.replace(streams.states, dx_nd=dx_nd))
+
+
+def test_the_tolerance_separates_rounding_from_a_real_difference():
+    """The measurement behind AGREEMENT_TOLERANCE, repeated: every recorded deviation moved by
+    1 ulp (random direction) is a rounding-sized change and stays within the tolerance with a
+    margin of 30 (measured: 8e-13 eigenvalues, 3.8e-12 A); one sample changed by 1e-9
+    (relative) is a real difference and is called DIFFERENT (measured: 1.6e-6, 6.7e-6)."""
+    streams, _bag = analyze_bag_cli.read_streams(SAMPLE)
+    insect = load_insect("hoverfly")
+    dx = streams.states.dx_nd
+    rng = np.random.default_rng(2024)
+    for _ in range(3):
+        one_ulp = np.nextafter(dx, np.where(rng.random(dx.shape) < 0.5, -np.inf, np.inf))
+        c = live_comparison(_perturbed(streams, one_ulp), insect)
+        assert c.verdict == VERDICT_WITHIN_ROUNDING, c
+        assert 0 < c.max_relative_difference < AGREEMENT_TOLERANCE / 30, c
+        assert 0 < c.max_a_relative_difference < AGREEMENT_TOLERANCE / 30, c
+    spw = 64
+    k = int(np.nonzero(streams.states.step == 3 * spw)[0][0])
+    changed = dx.copy()
+    changed[k] *= 1 + 1e-9
+    c = live_comparison(_perturbed(streams, changed), insect)
+    assert c.verdict == VERDICT_DIFFERENT and c.max_relative_difference > 1000 * AGREEMENT_TOLERANCE
+    assert c.differing_stamps_ns and min(c.differing_stamps_ns) >= int(streams.states.stamp_ns[k])
 
 
 def test_tables_on_stdout(capsys):
@@ -140,4 +186,4 @@ def test_recovered_truncated_bag_is_analysed(tmp_path, capsys):
     assert code == 0, captured.err
     assert "not finalised" in captured.err
     doc = json.loads(captured.out)
-    assert doc["live_vs_offline"]["identical"]
+    assert doc["live_vs_offline"]["agree"]

@@ -1,14 +1,20 @@
 """The sample bag (bags/hoverfly_seg10.mcap): small, documented, recorded from the real graph, and
 replayable: `insect-hover play --fast` of its inputs (body states, disturbance events, /clock)
-into a real estimator node process makes the estimator publish again exactly the identified
-eigenvalues recorded in the bag (the player keeps order and drops nothing)."""
+into a real estimator node process. The player keeps order and drops nothing: the estimator
+publishes one report per recorded one, with the recorded stamps, sample counts and flags
+(integers, exactly); its estimates equal an offline replay of the same bag computed now, in this
+run (exactly, to 4 ulps of the largest entry); and they agree with the numbers recorded in the
+bag (possibly on another machine) within the measured rounding sensitivity
+(insect_stability.bag_analysis.AGREEMENT_TOLERANCE)."""
 import time
 from pathlib import Path
 
 import numpy as np
 
+from insect_aero.insects import load_insect
 from insect_sim import analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
+from insect_stability.bag_analysis import AGREEMENT_TOLERANCE, replay_estimates
 from support.processes import Children
 
 REPO = Path(__file__).resolve().parents[3]
@@ -69,26 +75,45 @@ def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues(ros_do
         with Children(ros_env) as children:
             estimator = children.start("-m", "insect_stability.nodes.estimator_node", "--ros-args",
                                        "-p", "insect:=hoverfly", "-p", "steps_per_wingbeat:=64")
-            estimator.wait_for_line(r"estimator for hoverfly", timeout_s=30)
+            # the deadlines below are hang guards: every wait ends on an event
+            estimator.wait_for_line(r"estimator for hoverfly", timeout_s=120)
             count = getattr(sub.sub, "get_publisher_count", None)
             sub.spin_until(lambda: (count() if count else sub.node.count_publishers(
-                "/insect/stability/identified")) >= 1, 15, "the estimator's publisher to match")
+                "/insect/stability/identified")) >= 1, 120, "the estimator's publisher to match")
             player = children.start("-m", "insect_sim.cli", "play", SAMPLE, "--fast", "--topics", *INPUTS,
                                     "--wait-for-subscribers", "1", "--wait-topics", *INPUTS[1:])
-            sub.spin_until(lambda: player.popen.poll() is not None, 60, "the player to finish")
+            sub.spin_until(lambda: player.popen.poll() is not None, 300, "the player to finish")
             assert player.wait() == 0, player.output()
-            sub.spin_until(lambda: len(sub.reports) >= len(recorded), 20,
+            sub.spin_until(lambda: len(sub.reports) >= len(recorded), 120,
                            f"{len(recorded)} reports (got {len(sub.reports)})")
             assert estimator.popen.poll() is None, estimator.output()
     finally:
         reports = list(sub.reports)
         sub.close()
+    # nothing dropped, nothing reordered: one report per recorded one, the same integers
     assert len(reports) == len(recorded)
-    for live, replayed in zip(recorded, reports):
-        stamp = replayed.header.stamp.sec * 1_000_000_000 + replayed.header.stamp.nanosec
-        assert stamp == live.stamp_ns
-        assert replayed.method == live.method == "stroboscopic"
-        assert replayed.n_samples == live.n_samples
+    stamps = [r.header.stamp.sec * 1_000_000_000 + r.header.stamp.nanosec for r in reports]
+    assert stamps == [live.stamp_ns for live in recorded]
+    assert [r.n_samples for r in reports] == [live.n_samples for live in recorded]
+    assert [r.converged for r in reports] == [live.converged for live in recorded]
+    assert [len(r.modes) for r in reports] == [len(live.eigenvalues_uc) for live in recorded]
+    assert {r.method for r in reports} == {live.method for live in recorded} == {"stroboscopic"}
+    # the bus estimator against the offline replay of the same bag, computed now: same code, same
+    # input floats, same machine -> equal (4 ulps of the largest entry for the process boundary)
+    offline = dict(replay_estimates(streams, load_insect("hoverfly"), "stroboscopic", 64))
+    eps = np.finfo(float).eps
+    for stamp, replayed in zip(stamps, reports):
+        est = offline[stamp]
+        assert replayed.n_samples == est.n_samples and replayed.converged == est.converged
+        a_bus = np.array(replayed.a_matrix_nd).reshape(4, 4)
+        np.testing.assert_allclose(a_bus, est.a_matrix_nd, rtol=0,
+                                   atol=4 * eps * np.max(np.abs(est.a_matrix_nd)))
+    # against the numbers stored in the bag (recorded elsewhere, perhaps): within the measured
+    # rounding sensitivity, 1e-9 relative (1 ulp of every input moves them by <= 3.8e-12)
+    for replayed, live in zip(reports, recorded):
         ev = np.array([complex(m.real_uc, m.imag_uc) for m in replayed.modes])
-        np.testing.assert_allclose(ev, np.array(live.eigenvalues_uc), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(np.array(replayed.a_matrix_nd).reshape(4, 4), live.a_matrix_nd, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(ev, np.array(live.eigenvalues_uc), rtol=0,
+                                   atol=AGREEMENT_TOLERANCE * np.max(np.abs(ev)))
+        a_bus = np.array(replayed.a_matrix_nd).reshape(4, 4)
+        np.testing.assert_allclose(a_bus, live.a_matrix_nd, rtol=0,
+                                   atol=AGREEMENT_TOLERANCE * np.max(np.abs(a_bus)))

@@ -11,7 +11,8 @@ What it does with the streams of one run (``/insect/body_state``, ``/insect/dist
   estimate is made after each phase-0 state once an event was seen), for both methods
   (``stroboscopic``, ``equation_error``). Each offline estimate of the method the live
   estimator ran is paired with the live report of the same header stamp: same code and same
-  data must give the same A and eigenvalues (measured: identical to the last bit).
+  data give the same A and eigenvalues, to the last bit on the machine that recorded the bag
+  and to within rounding (:data:`AGREEMENT_TOLERANCE`) on another.
 * **Reconstructs the disturbance responses.** A segment runs from one event's effective step to
   the next event's. The deviation from the periodic (trim) orbit is the BodyState's
   ``du_nd``... fields; for a bag without them the orbit is identified from the data: for each
@@ -43,9 +44,19 @@ from .online_estimator import METHODS, OnlineEstimate, OnlineEstimator
 STATUS_OK = "ok"
 SOURCE_DERIVATIVES = 0
 SOURCE_IDENTIFIED = 1
-#: eigenvalues (U/c) of the offline and live estimates that differ by less than this (relative to
-#: the largest |lambda|) are called identical (same code, same data: expected to ~1e-15).
-AGREEMENT_TOLERANCE = 1e-12
+#: Live and offline estimates agree within rounding when every live report is reproduced (same
+#: stamp, n_samples and converged flag) and the eigenvalues (relative to the largest |lambda|)
+#: and A (relative to its largest entry) differ by at most this. The live numbers may come from
+#: another machine, where least squares, logm and BLAS round differently. Measured sensitivity to
+#: rounding (docs/offline_analysis.md, "Rounding"; bags/hoverfly_seg10.mcap, stroboscopic, 37
+#: reports): every recorded deviation perturbed by 1 ulp moves the eigenvalues by up to 8e-13 and
+#: A by up to 3.8e-12 (4 ulps: 1.2e-12 and 5e-12); one sample changed by 1e-9 (relative) moves
+#: them by 1.6e-6 and 6.7e-6. The tolerance sits ~200x above the first, ~1000x below the second.
+AGREEMENT_TOLERANCE = 1e-9
+#: verdicts of the live-vs-offline comparison
+VERDICT_IDENTICAL = "IDENTICAL"                      # every difference exactly 0
+VERDICT_WITHIN_ROUNDING = "IDENTICAL WITHIN ROUNDING"  # nonzero, within AGREEMENT_TOLERANCE
+VERDICT_DIFFERENT = "DIFFERENT"
 
 
 class BagAnalysisError(ValueError):
@@ -157,13 +168,24 @@ class LiveComparison:
     max_eigenvalue_difference: float      # max |Δλ| (U/c) over matched reports
     max_a_difference: float               # max |ΔA| entries
     max_relative_difference: float        # max |Δλ| / max|λ|
-    identical: bool
+    max_a_relative_difference: float      # max |ΔA| / max|A|
+    verdict: str                          # VERDICT_IDENTICAL, _WITHIN_ROUNDING or _DIFFERENT
     last_live_eigenvalues_uc: tuple
     last_offline_eigenvalues_uc: tuple
     last_stamp_ns: int | None
     converged_live: bool | None
     converged_offline: bool | None
     differing_stamps_ns: tuple = ()       # stamps of live reports not reproduced (or unmatched)
+
+    @property
+    def identical(self) -> bool:
+        """Bit for bit (expected where the bag was recorded)."""
+        return self.verdict == VERDICT_IDENTICAL
+
+    @property
+    def agree(self) -> bool:
+        """Identical, or within the rounding sensitivity (another machine, another BLAS)."""
+        return self.verdict in (VERDICT_IDENTICAL, VERDICT_WITHIN_ROUNDING)
 
 
 @dataclass(frozen=True)
@@ -259,10 +281,10 @@ def _mode_eigenvalues(analysis: EigenAnalysis) -> tuple:
 
 def _compare(live: list[ReportRecord], offline: list, scales: ReferenceScales, method: str) -> LiveComparison:
     by_stamp = {stamp: est for stamp, est in offline}
-    max_ev = max_a = max_rel = 0.0
+    max_ev = max_a = max_rel = max_a_rel = 0.0
     matched = 0
     last = None
-    mismatch_count = False
+    mismatch = False            # something no rounding explains: counts, flags, mode count
     differing = []
     for rep in live:
         est = by_stamp.get(rep.stamp_ns)
@@ -275,28 +297,64 @@ def _compare(live: list[ReportRecord], offline: list, scales: ReferenceScales, m
             continue
         offline_ev = _mode_eigenvalues(eig)
         matched += 1
-        if len(offline_ev) != len(rep.eigenvalues_uc):
-            mismatch_count = True
-            max_ev = max_rel = math.inf
+        a_rel = float(np.max(np.abs(est.a_matrix_nd - rep.a_matrix_nd))
+                      / max(float(np.max(np.abs(est.a_matrix_nd))), 1e-300))
+        if (len(offline_ev) != len(rep.eigenvalues_uc) or est.n_samples != rep.n_samples
+                or bool(est.converged) != bool(rep.converged)):
+            mismatch = True
+            differing.append(rep.stamp_ns)
+            if len(offline_ev) != len(rep.eigenvalues_uc):
+                max_ev = max_rel = math.inf
         else:
             d = max((abs(a - b) for a, b in zip(offline_ev, rep.eigenvalues_uc)), default=0.0)
             scale = max(max(abs(v) for v in offline_ev), 1e-300)
-            if d / scale > AGREEMENT_TOLERANCE:
+            if d / scale > AGREEMENT_TOLERANCE or a_rel > AGREEMENT_TOLERANCE:
                 differing.append(rep.stamp_ns)
             max_ev, max_rel = max(max_ev, d), max(max_rel, d / scale)
         max_a = max(max_a, float(np.max(np.abs(est.a_matrix_nd - rep.a_matrix_nd))))
+        max_a_rel = max(max_a_rel, a_rel)
         last = (rep, est, offline_ev)
-    identical = bool(matched == len(live) and matched > 0 and not mismatch_count
-                     and max_rel <= AGREEMENT_TOLERANCE)
+    if mismatch or matched == 0 or matched != len(live) or differing:
+        verdict = VERDICT_DIFFERENT
+    elif max_ev == 0.0 and max_a == 0.0:
+        verdict = VERDICT_IDENTICAL
+    else:
+        verdict = VERDICT_WITHIN_ROUNDING
     return LiveComparison(
         method=method, live_reports=len(live), matched=matched, max_eigenvalue_difference=max_ev,
-        max_a_difference=max_a, max_relative_difference=max_rel, identical=identical,
+        max_a_difference=max_a, max_relative_difference=max_rel, max_a_relative_difference=max_a_rel,
+        verdict=verdict,
         last_live_eigenvalues_uc=tuple(last[0].eigenvalues_uc) if last else (),
         last_offline_eigenvalues_uc=tuple(last[2]) if last else (),
         last_stamp_ns=last[0].stamp_ns if last else None,
         converged_live=bool(last[0].converged) if last else None,
         converged_offline=bool(last[1].converged) if last else None,
         differing_stamps_ns=tuple(differing))
+
+
+def replay_estimates(streams: BagStreams, insect: InsectParams, method: str,
+                     steps_per_wingbeat: int | None = None, estimator_options: dict | None = None) -> list:
+    """(stamp_ns, OnlineEstimate) of every estimate the estimator node would publish for the
+    bag's streams (one per phase-0 state after the first event), as :func:`analyse_bag` replays
+    them."""
+    spw = int(steps_per_wingbeat) if steps_per_wingbeat else infer_steps_per_wingbeat(streams.states)
+    scales = reference_scales(insect)
+    period_nd = 1.0 / (insect.wingbeat_frequency_hz * scales.time_s)
+    return _replay(streams, OnlineEstimator(spw, period_nd, method=method, **(estimator_options or {})),
+                   spw, every_wingbeat=True)
+
+
+def live_comparison(streams: BagStreams, insect: InsectParams, steps_per_wingbeat: int | None = None,
+                    estimator_options: dict | None = None) -> LiveComparison | None:
+    """Only the live-vs-offline comparison of :func:`analyse_bag` (the replay of the method the
+    live estimator ran), e.g. to measure its sensitivity to rounding; None without live reports."""
+    live_methods = sorted({r.method for r in streams.identified} & set(METHODS))
+    if not live_methods:
+        return None
+    method = live_methods[0]
+    replay = replay_estimates(streams, insect, method, steps_per_wingbeat, estimator_options)
+    return _compare([r for r in streams.identified if r.method == method], replay,
+                    reference_scales(insect), method)
 
 
 def _segment_bounds(streams: BagStreams) -> list[tuple[EventRecord, int, int | None]]:
@@ -506,7 +564,9 @@ def to_json_dict(result: BagAnalysis) -> dict:
             "method": c.method, "live_reports": c.live_reports, "matched": c.matched,
             "max_eigenvalue_difference_Uc": _num(c.max_eigenvalue_difference),
             "max_relative_difference": _num(c.max_relative_difference),
-            "max_a_matrix_difference": _num(c.max_a_difference), "identical": c.identical,
+            "max_a_matrix_difference": _num(c.max_a_difference),
+            "max_a_matrix_relative_difference": _num(c.max_a_relative_difference),
+            "verdict": c.verdict, "identical": c.identical, "agree": c.agree,
             "tolerance_relative": AGREEMENT_TOLERANCE,
             "last_stamp_ns": c.last_stamp_ns,
             "last_live_eigenvalues_Uc": [_pair(z) for z in c.last_live_eigenvalues_uc],
@@ -583,14 +643,14 @@ def live_summary(result: BagAnalysis) -> str:
     c = result.live
     if c is None:
         return "live estimate: none in the bag (no /insect/stability/identified reports)"
-    verdict = "IDENTICAL" if c.identical else "DIFFERENT"
+    verdict = c.verdict
     if c.differing_stamps_ns:
         shown = ", ".join(f"{t / 1e9:.6f}" for t in c.differing_stamps_ns[:5])
         verdict += f" at {len(c.differing_stamps_ns)} report(s), sim time {shown} s"
     return (f"live vs offline ({c.method}): {c.matched}/{c.live_reports} live reports reproduced; "
             f"max |Δλ| = {c.max_eigenvalue_difference:.3g} U/c (relative {c.max_relative_difference:.3g}), "
-            f"max |ΔA| = {c.max_a_difference:.3g}: {verdict} "
-            f"(tolerance {AGREEMENT_TOLERANCE:g} relative)")
+            f"max |ΔA| = {c.max_a_difference:.3g} (relative {c.max_a_relative_difference:.3g}): "
+            f"{verdict} (rounding tolerance {AGREEMENT_TOLERANCE:g} relative)")
 
 
 def render_text(result: BagAnalysis, markdown: bool = False) -> str:

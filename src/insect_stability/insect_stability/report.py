@@ -134,8 +134,10 @@ def render_report(bag: BagAnalysis, figures: dict, hover=None, paper_tables_mark
         out.append("")
         out += [f"- {n}" for n in bag.notes]
         out.append("")
-    out.append(f"(Live and offline are called identical when their eigenvalues agree to "
-               f"{AGREEMENT_TOLERANCE:g} of the largest |λ|.)")
+    out.append(f"(Live and offline are IDENTICAL when every difference is 0, IDENTICAL WITHIN "
+               f"ROUNDING when every live report is reproduced and eigenvalues and A agree to "
+               f"{AGREEMENT_TOLERANCE:g} of their largest magnitude: the measured rounding "
+               f"sensitivity, docs/offline_analysis.md.)")
     return "\n".join(out) + "\n"
 
 
