@@ -17,10 +17,8 @@ def _decode(type_name: str, data: bytes):
 
 
 def _insect_msgs():
-    try:
-        import insect_msgs.msg  # noqa: F401
-    except ImportError:
-        pytest.skip('insect_msgs is not built into the venv yet (scripts/setup.sh)')
+    """The project's interfaces are part of what is tested: missing is a failure, not a skip."""
+    import insect_msgs.msg  # noqa: F401
 
 
 def test_wrench_stamped_expands_every_dependency_once_in_rosbag2_format():

@@ -91,10 +91,13 @@ def test_trim_failure_is_reported_with_exit_1(tmp_path):
     assert "no hovering trim" in r["error"] and "modes" not in r
 
 
-def test_dispatcher_entry_if_present():
-    cli = SRC / "insect_sim" / "insect_sim" / "cli.py"
-    if "insect_stability.analyze_cli" not in cli.read_text():
-        pytest.skip("insect-hover dispatcher has no 'analyze' entry")
+def test_dispatcher_has_the_analyze_entry():
+    """`insect-hover analyze` dispatches to insect_stability.analyze_cli: a missing entry fails."""
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "analyze", "--insect", "nosuch"], env=ENV,
                           capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2 and "nosuch" in proc.stderr
+    assert proc.returncode == 2 and "nosuch" in proc.stderr, proc.stderr
+    assert "invalid choice" not in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "analyze", "--insect", "hoverfly", "--json"],
+                          env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert set(json.loads(proc.stdout)["insects"]) == {"hoverfly"}
