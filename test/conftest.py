@@ -19,6 +19,7 @@ import pytest
 
 # one child-process helper for all tests (the package tests in src/*/test use it too)
 from support.processes import Child
+from support.rclpy_context import close_context
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -30,7 +31,7 @@ def ros_context(ros_env):
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(ros_env['ROS_DOMAIN_ID']))
     yield context
-    rclpy.try_shutdown(context=context)
+    close_context(context)
 
 
 def wait_until_true(predicate, timeout_s: float, what: str, poll=None, interval_s: float = 0.02):

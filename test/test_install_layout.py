@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from support.processes import HANG_GUARD_S
+
 REPO = Path(__file__).resolve().parents[1]
 VENV = Path(sys.prefix)
 PYTHON_PACKAGES = ['insect_aero', 'insect_stability', 'insect_sim']
@@ -100,21 +102,21 @@ def test_interfaces_import_without_sourcing():
             'print(type(m.StabilityReport()).__name__, '
             'type(s.InjectDisturbance.Request()).__name__)')
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
-                         timeout=60)
+                         timeout=HANG_GUARD_S)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ['StabilityReport', 'InjectDisturbance_Request']
 
 
 def test_insect_hover_cli(ros_env):
     exe = VENV / 'bin' / 'insect-hover'
-    out = subprocess.run([exe, '--help'], env=ros_env, capture_output=True, text=True, timeout=60)
+    out = subprocess.run([exe, '--help'], env=ros_env, capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert out.returncode == 0, out.stderr
     assert 'smoke' in out.stdout
     out = subprocess.run([exe, '--version'], env=ros_env, capture_output=True, text=True,
-                         timeout=60)
+                         timeout=HANG_GUARD_S)
     assert out.returncode == 0 and out.stdout.startswith('insect-hover 0.1.0'), out
     out = subprocess.run([exe, 'no-such-command'], env=ros_env, capture_output=True, text=True,
-                         timeout=60)
+                         timeout=HANG_GUARD_S)
     assert out.returncode == 2 and 'invalid choice' in out.stderr
 
 
@@ -123,7 +125,7 @@ def test_smoke_run_through_ros2_run_path(ros_env):
     from ament_index_python.packages import get_package_prefix
     exe = Path(get_package_prefix('insect_sim')) / 'lib' / 'insect_sim' / 'insect-hover'
     out = subprocess.run([exe, 'smoke', '--count', '20', '--json'], env=ros_env,
-                         capture_output=True, text=True, timeout=120)
+                         capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert out.returncode == 0, out.stdout + out.stderr
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary['ok'] and summary['echoed'] == 20 and summary['rmw'] == 'rmw_fastrtps_cpp'

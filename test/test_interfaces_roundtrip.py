@@ -22,7 +22,7 @@ EXPECTED_MESSAGES = {
     'StabilityReport', 'TFMessage', 'WingKinematics', 'WingLoads', 'WingState',
 }
 SERVICE = '/roundtrip/inject_disturbance'
-TIMEOUT_S = 30.0
+TIMEOUT_S = 600.0     # a hang guard, never a speed requirement
 
 
 def interface_names(kind: str) -> list[str]:

@@ -6,10 +6,15 @@
   one of them);
 - a node killed mid-run is reported by the launcher, which stops the others;
 - launch, inject through the service, the estimator converges, shut down.
+
+No test depends on the machine's speed: every wait ends on an event (a state count, a report, a
+process exit, a service answer); the deadlines are hang guards only (HANG_GUARD_S without any
+progress), and the node graph gets the same generous timeouts (startup, step, stop).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import threading
@@ -23,11 +28,23 @@ from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, 
                                      TOPIC_STATE)
 from insect_sim.coupling import advance, aero_sample, kinematics_time_s
 from insect_sim.disturbance_requests import DisturbanceLimits, apply_request, parse_request
-from insect_sim.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph
+from insect_sim.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph, ros_param
 from insect_sim.nodes.sim_setup import build_setup
 from insect_sim.periodic_orbit import find_periodic_orbit
 
 SPW = 32
+#: a hang guard, never a speed requirement: this long without progress is a hang
+HANG_GUARD_S = 600.0
+
+
+def _graph(*args, **kwargs):
+    """hover_graph with hang-guard timeouts in the dynamics node (startup matching, a step's
+    loads) instead of its defaults of a few seconds, which a loaded machine can exceed."""
+    specs = hover_graph(*args, step_timeout_s=HANG_GUARD_S, **kwargs)
+    guards = (*ros_param("startup_timeout_s", HANG_GUARD_S),
+              *ros_param("shutdown_ack_timeout_s", HANG_GUARD_S))
+    return [dataclasses.replace(s, argv=s.argv + guards) if s.name == "dynamics" else s
+            for s in specs]
 
 
 class BusProbe:
@@ -65,7 +82,7 @@ class BusProbe:
     def _on_clock(self, msg):
         self.sim_time_s = msg.clock.sec + msg.clock.nanosec * 1e-9
 
-    def inject(self, names, values, at_step=0, timeout_s=10.0):
+    def inject(self, names, values, at_step=0, timeout_s=HANG_GUARD_S):
         request = self._srv_type.Request(names=list(names), values=[float(v) for v in values],
                                          at_step=at_step, description="test")
         future = self.client.call_async(request)
@@ -82,18 +99,30 @@ class BusProbe:
 
 
 def _run_launcher(specs, env):
-    launcher = Launcher(specs, env=env, echo=lambda line: None)
+    launcher = Launcher(specs, env=env, echo=lambda line: None, stop_timeout_s=HANG_GUARD_S)
     box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=240)), daemon=True)
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run()), daemon=True)
     thread.start()
     return launcher, thread, box
 
 
-def _wait(predicate, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
+def _wait(predicate, what, progress=lambda: None, stall_s=HANG_GUARD_S):
+    """Until predicate() holds; fail only if progress() (e.g. the count of states seen) has not
+    changed for stall_s: a hang, not a slow machine."""
+    last, since = progress(), time.monotonic()
     while not predicate():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        now_progress = progress()
+        if now_progress != last:
+            last, since = now_progress, time.monotonic()
+        assert time.monotonic() - since < stall_s, f"no progress for {stall_s} s waiting for {what}"
         time.sleep(0.02)
+
+
+def _join(thread, box, what):
+    """The launcher's result once its run ended (it ends on its own: the run completes, a node
+    dies, or a stop was requested)."""
+    _wait(lambda: not thread.is_alive(), what)
+    return box["result"]
 
 
 def _in_process_reference(steps, script):
@@ -121,11 +150,11 @@ def _in_process_reference(steps, script):
 def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_context):
     steps = 50 * SPW     # the unstable mode grows ~6 % a wingbeat: stay in the linear range
     script = [{"at_step": 2 * SPW, "values": {"du_nd": 0.004, "dtheta_rad": 0.003}}]
-    specs = hover_graph("hoverfly", SPW, steps, script, estimator=False, extra_state_subscribers=1)
+    specs = _graph("hoverfly", SPW, steps, script, estimator=False, extra_state_subscribers=1)
     probe = BusProbe(ros_context)
     launcher, thread, box = _run_launcher(specs, ros_env)
     try:
-        assert probe.client.wait_for_service(timeout_sec=60.0)
+        assert probe.client.wait_for_service(timeout_sec=HANG_GUARD_S)
         bad = [
             (["du_nd"], [math.nan], "must be finite"),
             (["dw_nd"], [math.inf], "must be finite"),
@@ -140,14 +169,14 @@ def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_contex
         for names, values, reason in bad:
             response = probe.inject(names, values)
             assert not response.accepted and reason in response.message, (names, response.message)
-        _wait(lambda: len(probe.states) > 10, 60, "the graph to step")
+        _wait(lambda: len(probe.states) > 10, "the graph to step")
         past = probe.inject(["du_nd"], [0.001], at_step=1)
         assert not past.accepted and "not in the future" in past.message
-        thread.join(timeout=240)
-        result = box["result"]
+        result = _join(thread, box, "the run to end")
         assert result.exit_code == 0, result.message
         # the last states were acknowledged by the probe's reader before the dynamics node left
-        _wait(lambda: len(probe.states) >= steps + 1, 30, "the probe to take every state")
+        _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
+              progress=lambda: len(probe.states))
     finally:
         probe.close()
         if thread.is_alive():
@@ -168,34 +197,63 @@ def _bag_states(path):
             for m in read_ros2_messages(str(path), topics=[TOPIC_STATE])]
 
 
+def _bag_payloads(path):
+    """topic -> [(log time, payload bytes)] in file order, every topic of the bag."""
+    from insect_sim.recording.bag_io import open_bag
+    bag = open_bag(path)
+    return {topic: [(m.log_time_ns, m.data) for m in bag.messages({topic})] for topic in bag.topics}
+
+
 def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
+    """Same inputs, byte-identical bags: every topic's payloads (CDR padding included) and log
+    times, the estimator's reports too."""
     steps = 10 * SPW
     script = [{"at_step": SPW, "values": {"dw_nd": 0.005}},
               {"at_step": 5 * SPW + 7, "values": {"impulse_m_n_m_s": 1e-12}}]
-    runs = []
+    runs, payloads = [], []
     for i in range(2):
         path = tmp_path / f"run{i}.mcap"
-        specs = hover_graph("hoverfly", SPW, steps, script, record=str(path), estimator=False)
+        specs = _graph("hoverfly", SPW, steps, script, record=str(path), estimator=True)
         # each run in its own domain: nothing of the first run's graph can reach the second
         env = {**ros_env, "ROS_DOMAIN_ID": str(ros_domains())}
-        result = Launcher(specs, env=env, echo=lambda line: None).run(timeout_s=120)
+        # the run ends by itself after `steps`; the timeout is a hang guard
+        result = Launcher(specs, env=env, echo=lambda line: None,
+                          stop_timeout_s=HANG_GUARD_S).run(timeout_s=3 * HANG_GUARD_S)
         assert result.exit_code == 0, result.message
         runs.append(_bag_states(path))
+        payloads.append(_bag_payloads(path))
     # the recorder got every body state of the lock-step run, in order
     assert [r[0] for r in runs[0]] == list(range(steps + 1))
     assert runs[0] == runs[1]
+    first, second = payloads
+    assert sorted(first) == sorted(second)
+    assert len(first[TOPIC_IDENTIFIED]) >= 5, {t: len(m) for t, m in first.items()}
+    differing = {topic: sum(a != b for a, b in zip(first[topic], second[topic]))
+                 + abs(len(first[topic]) - len(second[topic])) for topic in first}
+    assert all(n == 0 for n in differing.values()), differing
+    # by construction, not by luck: every alignment gap is zero (insect_aero.nodes.cdr). The
+    # reports are published as canonical CDR; the fixed-layout messages of the other topics get
+    # gaps that only ever held gap bytes of the same layout (zero from the start)
+    import importlib
+
+    from insect_aero.nodes.cdr import canonical_cdr
+    from insect_sim.recording.bag_io import open_bag
+    for topic, info in open_bag(tmp_path / "run0.mcap").topics.items():
+        package, _, name = info.type_name.split("/")
+        cls = getattr(importlib.import_module(f"{package}.msg"), name)
+        assert all(canonical_cdr(data, cls) == data for _, data in first[topic]), topic
 
 
 def test_a_killed_node_is_reported_and_the_rest_stopped(ros_env, ros_context):
-    specs = hover_graph("hoverfly", SPW, 10**6, [], estimator=False, extra_state_subscribers=1)
+    specs = _graph("hoverfly", SPW, 10**6, [], estimator=False, extra_state_subscribers=1)
     probe = BusProbe(ros_context)
     launcher, thread, box = _run_launcher(specs, ros_env)
     try:
-        _wait(lambda: len(probe.states) > 3 * SPW, 90, "the graph to step")
+        _wait(lambda: len(probe.states) > 3 * SPW, "the graph to step",
+              progress=lambda: len(probe.states))
         aero = next(c for c in launcher.children if c.spec.name == "aero")
         aero.process.kill()
-        thread.join(timeout=60)
-        result = box["result"]
+        result = _join(thread, box, "the launcher to notice and stop the others")
     finally:
         probe.close()
         if thread.is_alive():
@@ -215,20 +273,35 @@ def test_launch_inject_converge_shut_down(ros_env, ros_context):
 
     spw, segment = 64, 40
     steps = 400 * spw                      # an upper bound: the test stops the run once converged
-    specs = hover_graph("hoverfly", spw, steps, [], estimator=True, extra_state_subscribers=1)
+    specs = _graph("hoverfly", spw, steps, [], estimator=True, extra_state_subscribers=1)
     probe = BusProbe(ros_context)
     launcher, thread, box = _run_launcher(specs, ros_env)
     try:
-        assert probe.client.wait_for_service(timeout_sec=60.0)
-        first = (max(probe.states, default=0) // spw + 3) * spw
-        for i, (name, weight) in enumerate(SCRIPT_WEIGHTS.items()):
-            response = probe.inject(["reset_to_trim", name], [1, 0.005 * weight], at_step=first + i * segment * spw)
+        assert probe.client.wait_for_service(timeout_sec=HANG_GUARD_S)
+        # the first segment: a phase-0 step ahead of the latest state seen; the graph runs on
+        # meanwhile, so a step it has passed already is refused ("not in the future", nothing
+        # applied) and asked again ahead of the newer latest state
+        names = list(SCRIPT_WEIGHTS)
+        while True:
+            first = (max(probe.states, default=0) // spw + 3) * spw
+            response = probe.inject(["reset_to_trim", names[0]], [1, 0.005 * SCRIPT_WEIGHTS[names[0]]],
+                                    at_step=first)
+            if response.accepted:
+                break
+            assert "not in the future" in response.message, response.message
+        assert response.effective_step == first
+        # the others: whole segments after it (40 wingbeats ahead of the graph)
+        for i, name in enumerate(names[1:], start=1):
+            response = probe.inject(["reset_to_trim", name], [1, 0.005 * SCRIPT_WEIGHTS[name]],
+                                    at_step=first + i * segment * spw)
             assert response.accepted, response.message
             assert response.effective_step == first + i * segment * spw
-        _wait(lambda: probe.reports and probe.reports[-1].converged, 240, "a converged estimate")
+        # ends on the event (a converged report) or on the end of the run (steps exhausted)
+        _wait(lambda: (probe.reports and probe.reports[-1].converged) or not thread.is_alive(),
+              "a converged estimate", progress=lambda: len(probe.states))
+        assert thread.is_alive(), f"the run ended before a converged estimate: {box.get('result')}"
         launcher.request_stop()              # shut down: SIGINT to every node
-        thread.join(timeout=60)
-        result = box["result"]
+        result = _join(thread, box, "every node to stop")
     finally:
         probe.close()
         if thread.is_alive():

@@ -19,6 +19,9 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
+#: the deadline of every wait for a child (a line, an exit): a guard against a hang, never a
+#: requirement on the machine's speed
+HANG_GUARD_S = 600.0
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
@@ -78,7 +81,7 @@ class Child:
         self._drain()
         return '\n'.join(self.lines)
 
-    def wait_for_line(self, pattern: str, timeout_s: float = 15.0) -> re.Match:
+    def wait_for_line(self, pattern: str, timeout_s: float = HANG_GUARD_S) -> re.Match:
         regex = re.compile(pattern)
         self._drain()
         for line in self.lines:
@@ -105,7 +108,7 @@ class Child:
         if self.popen.poll() is None:
             os.kill(self.popen.pid, signum)
 
-    def wait(self, timeout_s: float = 15.0) -> int:
+    def wait(self, timeout_s: float = HANG_GUARD_S) -> int:
         try:
             code = self.popen.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:

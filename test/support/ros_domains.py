@@ -22,7 +22,8 @@ The lock: ``fcntl.flock(LOCK_EX | LOCK_NB)`` on ``<LOCK_DIR>/<id>.lock``. The ke
 when the holder closes the file or dies, so a crashed run leaves nothing held. The lock file
 says who holds it (pid, test, working directory), to read when all ids are busy. The file
 descriptor is not inherited by children (Python opens files non-inheritable); the tests stop
-their children before they release the id.
+their children, and destroy their in-process rclpy contexts (a context only shut down keeps its
+DDS participant, with its nodes, alive on the domain), before they release the id.
 """
 from __future__ import annotations
 
@@ -110,6 +111,13 @@ def _try_lock(domain_id: int, owner: str) -> DomainLease | None:
     return DomainLease(domain_id, fd)
 
 
+def _last_taken(domain_id: int) -> float:
+    try:
+        return (LOCK_DIR / f'{domain_id}.lock').stat().st_mtime
+    except OSError:
+        return 0.0
+
+
 def _holders(ids: list[int]) -> str:
     lines = []
     for domain_id in ids:
@@ -122,13 +130,13 @@ def _holders(ids: list[int]) -> str:
 
 def acquire_domain(owner: str, exclude: set[int] = frozenset(),
                    wait_s: float = WAIT_FOR_FREE_ID_S) -> DomainLease:
-    """Hold a free domain id (not in ``exclude``). Starts at an offset from the pid so that
-    concurrent runs rarely probe the same ids; waits while every id is held."""
+    """Hold a free domain id (not in ``exclude``), the least recently taken first (the lock
+    file's time), so that an id just given back rests while others are free; waits while every
+    id is held."""
     ids = [d for d in usable_domain_ids() if d not in exclude]
     if not ids:
         raise RuntimeError('no ROS domain id left to allocate')
-    start = os.getpid() % len(ids)
-    ordered = ids[start:] + ids[:start]
+    ordered = sorted(ids, key=_last_taken)
     deadline = time.monotonic() + wait_s
     while True:
         for domain_id in ordered:

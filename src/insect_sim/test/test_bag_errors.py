@@ -10,7 +10,7 @@ from insect_sim.recording import bag_io
 from insect_sim.recording.bag_io import BagError, BagWriter, open_bag, recover_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from support.processes import REPO
+from support.processes import HANG_GUARD_S, REPO
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
 
@@ -36,7 +36,7 @@ def _good_bag(path, count=3000, chunk_size=4096):
 def _player(bag, env, *extra):
     return subprocess.run([sys.executable, '-m', 'insect_sim.nodes.player_node', str(bag),
                            '--fast', *extra], env=env, cwd=REPO,
-                          capture_output=True, text=True, timeout=20)
+                          capture_output=True, text=True, timeout=HANG_GUARD_S)
 
 
 def test_not_an_mcap_file(tmp_path):
@@ -135,7 +135,7 @@ def test_recover_writes_nothing_from_a_corrupt_file(tmp_path, ros_env):
     assert not out.exists()
     result = subprocess.run([sys.executable, '-m', 'insect_sim.cli', 'recover-bag', str(bad),
                              str(out)], env=ros_env, cwd=REPO, capture_output=True,
-                            text=True, timeout=20)
+                            text=True, timeout=HANG_GUARD_S)
     assert result.returncode == 2 and f'{bad}: corrupt MCAP file' in result.stderr
     assert not out.exists()
 

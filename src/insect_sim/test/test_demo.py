@@ -8,10 +8,16 @@ from pathlib import Path
 
 
 
+#: hang guards, never speed requirements: the demo ends when its bus run has made its steps
+BUS_RUN_GUARD_S = 1200
+HANG_GUARD_S = 1800
+
+
 def test_demo_end_to_end(tmp_path, ros_env):
     out = tmp_path / "demo"
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--segment-wingbeats", "4",
-                           "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=170)
+                           "--timeout", str(BUS_RUN_GUARD_S), "--out", str(out)], env=ros_env,
+                          capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert proc.returncode == 0, proc.stderr[-3000:]
     for k in range(1, 5):
         assert f"[demo {k}/4]" in proc.stderr
@@ -36,7 +42,7 @@ def test_demo_end_to_end(tmp_path, ros_env):
 def test_demo_unknown_insect_is_refused(tmp_path, ros_env):
     out = tmp_path / "demo"
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "demo", "--insect", "no_such_insect",
-                           "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=60)
+                           "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert proc.returncode == 2
     assert "insect-hover demo: error:" in proc.stderr and "no_such_insect" in proc.stderr
     assert not out.exists()

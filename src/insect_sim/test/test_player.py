@@ -8,7 +8,8 @@ import pytest
 from insect_sim.recording.bag_io import BagWriter, open_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from support.processes import Children
+from support.rclpy_context import close_context
+from support.processes import HANG_GUARD_S, Children
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
@@ -78,9 +79,8 @@ class _Subscriber:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
-        import rclpy
         self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        close_context(self.context)
 
 
 @pytest.fixture
@@ -114,9 +114,9 @@ def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path,
     sub = subscriber_factory(['/a', '/b', '/clock'])
     with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--fast', '--wait-for-subscribers', 1)
-        sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
+        sub.spin_until(lambda: player.popen.poll() is not None, HANG_GUARD_S, 'the player to finish')
         assert player.wait() == 0, player.output()
-        sub.spin_until(lambda: len(sub.received['/b']) >= 2000, 10, 'the last messages')
+        sub.spin_until(lambda: len(sub.received['/b']) >= 2000, HANG_GUARD_S, 'the last messages')
     # byte for byte what the bag holds (CDR padding bytes included), in the bag's order
     recorded = open_bag(bag)
     assert sub.received['/a'] == [m.data for m in recorded.messages({'/a'})]
@@ -134,9 +134,9 @@ def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, ros_env, su
     with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--rate', 4, '--topics', '/a', '/clock',
                                 '--wait-for-subscribers', 1)
-        sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
+        sub.spin_until(lambda: player.popen.poll() is not None, HANG_GUARD_S, 'the player to finish')
         assert player.wait() == 0, player.output()
-        sub.spin_until(lambda: len(sub.received['/a']) >= 100, 10, 'the last messages')
+        sub.spin_until(lambda: len(sub.received['/a']) >= 100, HANG_GUARD_S, 'the last messages')
     recorded = open_bag(bag)
     assert sub.received['/a'] == [m.data for m in recorded.messages({'/a'})]
     assert [_force_x(d) for d in sub.received['/a']] == list(range(0, 200, 2))
@@ -155,7 +155,7 @@ def test_record_of_a_replay_equals_the_bag(tmp_path, ros_env):
         recorder = children.start('-m', 'insect_sim.nodes.recorder_node', copy)
         recorder.wait_for_line('recorder: recording')
         player = children.start(*PLAYER, source, '--fast', '--wait-for-subscribers', 1)
-        assert player.wait(20) == 0, player.output()
+        assert player.wait() == 0, player.output()
         recorder.send(signal.SIGINT)
         assert recorder.wait() == 0, recorder.output()
     original, recorded = open_bag(source), open_bag(copy)

@@ -11,7 +11,7 @@ from mcap_ros2.decoder import DecoderFactory
 from insect_sim.benchmarks_recorder import CLOCK_DT_NS, default_kind, payload_type
 from insect_sim.recording.bag_io import BagError, open_bag, recover_bag
 from insect_sim.recording.qos import profiles_from_yaml
-from support.processes import Children
+from support.processes import HANG_GUARD_S, Children
 
 RECORDER = ('-m', 'insect_sim.nodes.recorder_node')
 
@@ -19,11 +19,11 @@ RECORDER = ('-m', 'insect_sim.nodes.recorder_node')
 def _publisher(children, count, topics, clock_every=0):
     return children.start('-m', 'insect_sim.benchmarks_recorder', 'publish', '--count', count,
                           '--topics', topics, '--kind', default_kind(),
-                          '--clock-every', clock_every, '--timeout', 15)
+                          '--clock-every', clock_every, '--timeout', HANG_GUARD_S)
 
 
 def _done(publisher) -> dict:
-    return json.loads(publisher.wait_for_line(r'publisher: DONE (.*)', 20).group(1))
+    return json.loads(publisher.wait_for_line(r'publisher: DONE (.*)').group(1))
 
 
 def _index(kind_message) -> int:
@@ -108,7 +108,7 @@ def test_sigkill_leaves_complete_chunks_readable(tmp_path, ros_env):
         recorder.wait_for_line('recorder: recording')
         publisher = _publisher(children, 2000, 1)
         _done(publisher)
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + HANG_GUARD_S
         while True:  # until the recorder has flushed a few complete chunks
             try:
                 if open_bag(bag, allow_unfinalised=True).complete_chunks >= 3:

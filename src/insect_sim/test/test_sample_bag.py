@@ -15,7 +15,8 @@ from insect_aero.insects import load_insect
 from insect_sim import analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
 from insect_stability.bag_analysis import AGREEMENT_TOLERANCE, replay_estimates
-from support.processes import Children
+from support.rclpy_context import close_context
+from support.processes import HANG_GUARD_S, Children
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"
@@ -60,10 +61,9 @@ class _ReportSubscriber:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
-        import rclpy
         self.executor.shutdown()
         self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        close_context(self.context)
 
 
 def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues(ros_domain, ros_env):
@@ -76,15 +76,15 @@ def test_replay_into_a_real_estimator_reproduces_the_recorded_eigenvalues(ros_do
             estimator = children.start("-m", "insect_stability.nodes.estimator_node", "--ros-args",
                                        "-p", "insect:=hoverfly", "-p", "steps_per_wingbeat:=64")
             # the deadlines below are hang guards: every wait ends on an event
-            estimator.wait_for_line(r"estimator for hoverfly", timeout_s=120)
+            estimator.wait_for_line(r"estimator for hoverfly", timeout_s=HANG_GUARD_S)
             count = getattr(sub.sub, "get_publisher_count", None)
             sub.spin_until(lambda: (count() if count else sub.node.count_publishers(
-                "/insect/stability/identified")) >= 1, 120, "the estimator's publisher to match")
+                "/insect/stability/identified")) >= 1, HANG_GUARD_S, "the estimator's publisher to match")
             player = children.start("-m", "insect_sim.cli", "play", SAMPLE, "--fast", "--topics", *INPUTS,
                                     "--wait-for-subscribers", "1", "--wait-topics", *INPUTS[1:])
-            sub.spin_until(lambda: player.popen.poll() is not None, 300, "the player to finish")
+            sub.spin_until(lambda: player.popen.poll() is not None, HANG_GUARD_S, "the player to finish")
             assert player.wait() == 0, player.output()
-            sub.spin_until(lambda: len(sub.reports) >= len(recorded), 120,
+            sub.spin_until(lambda: len(sub.reports) >= len(recorded), HANG_GUARD_S,
                            f"{len(recorded)} reports (got {len(sub.reports)})")
             assert estimator.popen.poll() is None, estimator.output()
     finally:

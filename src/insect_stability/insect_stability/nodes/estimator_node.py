@@ -16,8 +16,10 @@ import sys
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
+from insect_aero.nodes.cdr import serialize_canonical
 from insect_aero.nodes.graph import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                      TOPIC_IDENTIFIED, TOPIC_STATE, run_nodes)
 from insect_aero.nondim import reference_scales
@@ -97,9 +99,11 @@ class EstimatorNode(Node):
 
     def _on_state(self, msg: BodyState) -> None:
         if not self._published_derivatives:
-            self._pub_derivatives.publish(report_msg(self._derivative_analysis, self._insect.name,
-                                                     StabilityReport.SOURCE_DERIVATIVES, "derivatives",
-                                                     msg.header.stamp))
+            # canonical CDR (zeroed padding): a report's layout varies, and the middleware would
+            # fill its alignment gaps with stale buffer bytes (insect_aero.nodes.cdr)
+            self._pub_derivatives.publish(serialize_canonical(report_msg(
+                self._derivative_analysis, self._insect.name, StabilityReport.SOURCE_DERIVATIVES,
+                "derivatives", msg.header.stamp), serialize_message))
             self._published_derivatives = True
         # the deviation from the periodic orbit; the estimator keeps only its identification range
         self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
@@ -113,9 +117,10 @@ class EstimatorNode(Node):
         except ValueError:
             return
         self.last_estimate = estimate
-        self._pub_identified.publish(report_msg(analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED,
-                                                estimate.method, msg.header.stamp, estimate.fit_quality,
-                                                estimate.converged, estimate.n_samples))
+        self._pub_identified.publish(serialize_canonical(report_msg(
+            analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED, estimate.method,
+            msg.header.stamp, estimate.fit_quality, estimate.converged, estimate.n_samples),
+            serialize_message))
 
 
 def main(args=None) -> int:

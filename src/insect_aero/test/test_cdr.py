@@ -1,0 +1,102 @@
+"""insect_aero.nodes.cdr: the CDR of a message with zeroed alignment padding. Messages with random
+contents (random string lengths and sequence lengths, empty ones too) of every type the graph
+publishes keep their values exactly, and their canonical bytes do not depend on what the
+serializer's buffer held before (the cause of bags that differed between identical runs)."""
+import random
+
+import pytest
+from rosidl_parser.definition import (AbstractNestedType, AbstractString, Array, BasicType,
+                                      NamespacedType)
+
+from insect_aero.nodes.cdr import CdrLayoutError, _message_class, canonical_cdr
+
+TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "DisturbanceEvent", "Eigenmode",
+                                          "LoadComponents", "StabilityReport", "TFMessage",
+                                          "WingKinematics", "WingLoads", "WingState")]
+TYPES += [("nav_msgs.msg", "Odometry"), ("geometry_msgs.msg", "WrenchStamped"),
+          ("rosgraph_msgs.msg", "Clock"), ("std_msgs.msg", "Float64MultiArray"),
+          ("std_msgs.msg", "String"), ("geometry_msgs.msg", "PolygonStamped")]
+
+
+def _random_value(t, rng):
+    if isinstance(t, BasicType):
+        name = t.typename
+        if name == "boolean":
+            return rng.random() < 0.5
+        if name in ("float", "double"):
+            return rng.uniform(-1e3, 1e3) if name == "double" else float(rng.randint(-1000, 1000)) / 8
+        if name in ("octet",):
+            return bytes([rng.randint(1, 255)])
+        if name == "char":
+            return rng.randint(1, 127)
+        bits = {"int8": 8, "uint8": 8, "int16": 16, "uint16": 16, "int32": 32, "uint32": 32,
+                "int64": 64, "uint64": 64}[name]
+        return rng.randint(1, 2 ** (bits - 1) - 1)
+    if isinstance(t, AbstractString):
+        return "".join(rng.choice("abcdefgh") for _ in range(rng.randint(0, 11)))
+    if isinstance(t, NamespacedType):
+        return _random_message(_message_class(t), rng)
+    if isinstance(t, AbstractNestedType):
+        count = t.size if isinstance(t, Array) else rng.randint(0, 3)
+        return [_random_value(t.value_type, rng) for _ in range(count)]
+    raise AssertionError(t)
+
+
+def _random_message(cls, rng):
+    msg = cls()
+    for name, t in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
+        setattr(msg, name, _random_value(t, rng))
+    return msg
+
+
+def _class(module, name):
+    import importlib
+    return getattr(importlib.import_module(module), name)
+
+
+@pytest.mark.parametrize("module, name", TYPES)
+def test_values_kept_and_padding_zero(module, name):
+    from rclpy.serialization import deserialize_message, serialize_message
+    cls = _class(module, name)
+    rng = random.Random(name)
+    for _ in range(40):
+        msg = _random_message(cls, rng)
+        raw = serialize_message(msg)
+        canonical = canonical_cdr(raw, cls)
+        assert len(canonical) == len(raw)
+        assert deserialize_message(canonical, cls) == msg
+        # only bytes that were not values changed: zeroing them again changes nothing
+        assert canonical_cdr(canonical, cls) == canonical
+        changed = [i for i, (a, b) in enumerate(zip(raw, canonical)) if a != b]
+        assert all(canonical[i] == 0 for i in changed)
+
+
+def test_canonical_bytes_do_not_depend_on_the_buffer_history():
+    """The same StabilityReport serialized after different other messages: the raw CDR differs
+    in its padding (stale buffer bytes), the canonical CDR does not."""
+    from rclpy.serialization import serialize_message
+    from insect_msgs.msg import StabilityReport
+    rng = random.Random(7)
+    report = _random_message(StabilityReport, rng)
+    raws, canonicals = set(), set()
+    for _ in range(60):
+        serialize_message(_random_message(StabilityReport, rng))     # leaves stale heap bytes
+        raw = serialize_message(report)
+        raws.add(raw)
+        canonicals.add(canonical_cdr(raw, StabilityReport))
+    assert len(canonicals) == 1
+    print(f"{len(raws)} distinct raw serializations of one message")
+
+
+def test_bytes_that_do_not_fit_the_type_are_refused():
+    from rclpy.serialization import serialize_message
+    from insect_msgs.msg import BodyState, StabilityReport
+    data = serialize_message(StabilityReport(method="stroboscopic"))
+    with pytest.raises(CdrLayoutError):
+        canonical_cdr(data[:-9], StabilityReport)
+    with pytest.raises(CdrLayoutError):
+        canonical_cdr(data + bytes(16), StabilityReport)
+    with pytest.raises(CdrLayoutError, match="not plain CDR"):
+        canonical_cdr(b"\x00\x07\x00\x00" + data[4:], StabilityReport)
+    with pytest.raises(CdrLayoutError):
+        canonical_cdr(serialize_message(BodyState())[:20], BodyState)

@@ -1,0 +1,15 @@
+"""Ending an in-process rclpy context completely.
+
+``rclpy.try_shutdown(context=...)`` alone leaves the context's DDS participant, and the nodes it
+carried, alive on the domain until the context object is destroyed (measured: a node destroyed
+and its context shut down is still listed by another process). A later test that gets the same
+domain id would then meet that participant, e.g. a reliable subscriber nobody reads any more,
+which a lock-step publisher waits for."""
+
+
+def close_context(context) -> None:
+    import rclpy
+    rclpy.try_shutdown(context=context)
+    destroy = getattr(context, 'destroy', None)
+    if destroy is not None:
+        destroy()
