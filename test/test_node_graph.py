@@ -228,9 +228,15 @@ def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
     first, second = payloads
     assert sorted(first) == sorted(second)
     assert len(first[TOPIC_IDENTIFIED]) >= 5, {t: len(m) for t, m in first.items()}
-    differing = {topic: sum(a != b for a, b in zip(first[topic], second[topic]))
-                 + abs(len(first[topic]) - len(second[topic])) for topic in first}
-    assert all(n == 0 for n in differing.values()), differing
+    differing = {}
+    for topic in first:
+        a, b = first[topic], second[topic]
+        bad = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+        if bad or len(a) != len(b):
+            differing[topic] = {"messages": (len(a), len(b)), "differing": len(bad),
+                                "first": bad[:3], "bytes": [i for i, (x, y) in enumerate(
+                                    zip(a[bad[0]][1], b[bad[0]][1])) if x != y][:16] if bad else []}
+    assert not differing, differing
     # by construction, not by luck: every alignment gap is zero (insect_aero.nodes.cdr). The
     # reports are published as canonical CDR; the fixed-layout messages of the other topics get
     # gaps that only ever held gap bytes of the same layout (zero from the start)

@@ -207,7 +207,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ())), stop_last=True))
     specs.append(NodeSpec("wing_kinematics", node_command(
-        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec})))
+        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps})))
     specs.append(NodeSpec("aero", node_command(
         "insect_aero.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec})))
     if estimator:

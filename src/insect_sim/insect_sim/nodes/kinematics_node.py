@@ -45,12 +45,20 @@ class KinematicsNode(Node):
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions to wait for before the first publish", read_only=True)).value
+        # the run's last step: no message is published past it, so how many lead messages a
+        # recording catches does not depend on when the graph is stopped
+        self._max_steps = self.declare_parameter(
+            "max_steps", 0, ParameterDescriptor(
+                description="last step published (the dynamics node's max_steps; 0: no end)",
+                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)], read_only=True)).value
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
         self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
 
     def _publish_until(self, last_step: int) -> None:
+        if self._max_steps:
+            last_step = min(last_step, self._max_steps)
         while self._next_step <= last_step:
             if self._next_step not in self._batch:
                 self._prepare_batch(self._next_step)

@@ -10,7 +10,8 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   channel metadata.
 - ``log_time`` (and ``publish_time``) is simulated time in integer ns: the header stamp of a
   message that starts with a ``std_msgs/Header`` (read from the CDR bytes; ``/clock``: its
-  value), else (no header, or a zero stamp) the latest ``/clock`` received, 0 before the first.
+  value, zero included: step 0 is stamped 0), else (no header) the latest ``/clock`` received,
+  0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
 - SIGINT/SIGTERM: stop discovering, take what is still queued, finalise the file (summary and
@@ -192,8 +193,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
 
             def on_message(data: bytes) -> None:
                 stamp = cdr_stamp_ns(data) if entry.stamp_at_start else None
-                if not stamp:  # no header, or a header left at 0: the latest /clock
-                    stamp = self.clock_ns or 0
+                if stamp is None:  # no header: the latest /clock (a zero stamp is step 0's
+                    stamp = self.clock_ns or 0   # time; which /clock came first is a race)
                 write(name, data, stamp, stamp)
                 entry.count += 1
                 self.last_message_monotonic = time.monotonic()
