@@ -8,7 +8,8 @@ import pytest
 from insect_sim.recording.bag_io import BagWriter, open_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from insect_sim.recording.testing import Children, ros_env
+from support.rclpy_context import close_context
+from support.processes import HANG_GUARD_S, Children
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
@@ -78,17 +79,17 @@ class _Subscriber:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
-        import rclpy
         self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        close_context(self.context)
 
 
 @pytest.fixture
-def subscriber_factory():
+def subscriber_factory(ros_domain):
+    """Subscribers in the test's domain, closed before the domain id is given back."""
     made = []
 
-    def make(domain_id, topics):
-        made.append(_Subscriber(domain_id, topics))
+    def make(topics):
+        made.append(_Subscriber(ros_domain, topics))
         return made[-1]
     yield make
     for sub in made:
@@ -107,15 +108,15 @@ def _stamp_ns(clock_bytes: bytes) -> int:
     return sec * 10**9 + nsec
 
 
-def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path,
+def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path, ros_env,
                                                                          subscriber_factory):
     bag = _bag(tmp_path / 'in.mcap', 4000)
-    sub = subscriber_factory(70, ['/a', '/b', '/clock'])
-    with Children(ros_env(70)) as children:
+    sub = subscriber_factory(['/a', '/b', '/clock'])
+    with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--fast', '--wait-for-subscribers', 1)
-        sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
+        sub.spin_until(lambda: player.popen.poll() is not None, HANG_GUARD_S, 'the player to finish')
         assert player.wait() == 0, player.output()
-        sub.spin_until(lambda: len(sub.received['/b']) >= 2000, 10, 'the last messages')
+        sub.spin_until(lambda: len(sub.received['/b']) >= 2000, HANG_GUARD_S, 'the last messages')
     # byte for byte what the bag holds (CDR padding bytes included), in the bag's order
     recorded = open_bag(bag)
     assert sub.received['/a'] == [m.data for m in recorded.messages({'/a'})]
@@ -127,15 +128,15 @@ def test_fast_replay_keeps_every_message_in_order_with_generated_clock(tmp_path,
     assert 'published 4000 messages on 2 topics (+2000 /clock)' in player.output()
 
 
-def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, subscriber_factory):
+def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, ros_env, subscriber_factory):
     bag = _bag(tmp_path / 'in.mcap', 200, with_clock=True)  # 0.1 s of simulated time
-    sub = subscriber_factory(71, ['/a', '/b', '/clock'])
-    with Children(ros_env(71)) as children:
+    sub = subscriber_factory(['/a', '/b', '/clock'])
+    with Children(ros_env) as children:
         player = children.start(*PLAYER, bag, '--rate', 4, '--topics', '/a', '/clock',
                                 '--wait-for-subscribers', 1)
-        sub.spin_until(lambda: player.popen.poll() is not None, 20, 'the player to finish')
+        sub.spin_until(lambda: player.popen.poll() is not None, HANG_GUARD_S, 'the player to finish')
         assert player.wait() == 0, player.output()
-        sub.spin_until(lambda: len(sub.received['/a']) >= 100, 10, 'the last messages')
+        sub.spin_until(lambda: len(sub.received['/a']) >= 100, HANG_GUARD_S, 'the last messages')
     recorded = open_bag(bag)
     assert sub.received['/a'] == [m.data for m in recorded.messages({'/a'})]
     assert [_force_x(d) for d in sub.received['/a']] == list(range(0, 200, 2))
@@ -146,15 +147,15 @@ def test_timed_replay_with_recorded_clock_and_topic_filter(tmp_path, subscriber_
         (i + 1) * 1_000_000 for i in range(100)]
 
 
-def test_record_of_a_replay_equals_the_bag(tmp_path):
+def test_record_of_a_replay_equals_the_bag(tmp_path, ros_env):
     """play -> recorder process -> the same messages, order and log times (sim time)."""
     source = _bag(tmp_path / 'in.mcap', 1000, with_clock=True)
     copy = tmp_path / 'copy.mcap'
-    with Children(ros_env(72)) as children:
+    with Children(ros_env) as children:
         recorder = children.start('-m', 'insect_sim.nodes.recorder_node', copy)
         recorder.wait_for_line('recorder: recording')
         player = children.start(*PLAYER, source, '--fast', '--wait-for-subscribers', 1)
-        assert player.wait(20) == 0, player.output()
+        assert player.wait() == 0, player.output()
         recorder.send(signal.SIGINT)
         assert recorder.wait() == 0, recorder.output()
     original, recorded = open_bag(source), open_bag(copy)

@@ -211,7 +211,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ())), stop_last=True))
     specs.append(NodeSpec("wing_kinematics", node_command(
-        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec})))
+        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps})))
     specs.append(NodeSpec("aero", node_command(
         "insect_sim.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec})))
     if estimator:
