@@ -18,7 +18,10 @@ Output: tables on stdout (``--json``: one JSON object instead); with ``--out DIR
 ``DIR/bag_analysis.json``, ``DIR/responses_segment_K.png``, ``DIR/eigenvalues.png``,
 ``DIR/mode_shapes.png``. Exit codes: 0 done; 1 the analysis failed (e.g. too little data);
 2 bad input (missing, corrupt, truncated or non-ROS bag; an unknown topic: the error lists the
-bag's topics; an unknown insect) -- then nothing is written.
+bag's topics; a schema without a field the analysis reads; body states with NaN or inf, which
+are refused, not dropped, since a fit over the rest would change A without a word; an unknown
+insect; an --out directory that holds the outputs of an earlier run, unless --force) -- then
+nothing is written.
 """
 
 from __future__ import annotations
@@ -29,12 +32,17 @@ import math
 import sys
 from pathlib import Path
 
+from .arguments import check_output_dir, int_range
+
 PROG = "insect-hover analyze-bag"
 
 STATE_TOPIC = "/insect/body_state"
 EVENTS_TOPIC = "/insect/disturbance_events"
 IDENTIFIED_TOPIC = "/insect/stability/identified"
 DERIVATIVES_TOPIC = "/insect/stability/derivatives"
+
+#: the files --out DIR receives (and must not hold already, unless --force)
+OUTPUT_FILES = ("bag_analysis.json", "eigenvalues.png", "mode_shapes.png")
 
 TYPES = {
     "state": "insect_msgs/msg/BodyState",
@@ -49,9 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     parser.add_argument("--out", metavar="DIR",
                         help="write bag_analysis.json and the PNG plots into DIR (created)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the outputs of an earlier run in --out DIR")
     parser.add_argument("--insect", default=None,
                         help="override the insect named in the bag (built-in name or YAML file)")
-    parser.add_argument("--steps-per-wingbeat", type=int, default=None,
+    parser.add_argument("--steps-per-wingbeat", type=int_range(2), default=None,
                         help="override the steps per wingbeat inferred from the body states")
     parser.add_argument("--state-topic", default=STATE_TOPIC, help=f"(default {STATE_TOPIC})")
     parser.add_argument("--events-topic", default=EVENTS_TOPIC, help=f"(default {EVENTS_TOPIC})")
@@ -73,7 +83,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
     import numpy as np
     from mcap_ros2._dynamic import generate_dynamic
 
-    from insect_stability.bag_analysis import BagStreams, EventRecord, ReportRecord, StateStream
+    from insect_stability.bag_analysis import BagStreams, StateStream
 
     from .recording.bag_io import BagError, open_bag
 
@@ -103,31 +113,15 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
             continue
         try:
             msg = decoders[message.topic](message.data)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 - mcap_ros2 raises plain errors for bad bytes
             raise BagError(f"{bag.path}: message {order} on {message.topic} does not decode as "
-                           f"{TYPES[role]}: {exc}") from exc
-        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-        if role == "state":
-            cols["order"].append(order)
-            cols["stamp"].append(stamp)
-            cols["step"].append(int(msg.step_index))
-            cols["wb"].append(int(msg.wingbeat_index))
-            cols["phase"].append(float(msg.phase))
-            cols["x"].append((msg.u_nd, msg.w_nd, msg.q_nd, msg.theta_rad))
-            cols["t"].append(float(msg.time_nd))
-            cols["status"].append(str(msg.status))
-            if hasattr(msg, "dtheta_rad"):      # newer BodyState: the deviation from the orbit
-                cols["dx"].append((msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
-        elif role == "events":
-            events.append(EventRecord(order, stamp, int(msg.event_id), int(msg.effective_step), float(msg.du_nd),
-                                      float(msg.dw_nd), float(msg.dq_nd), float(msg.dtheta_rad), str(msg.description)))
-        else:
-            rec = ReportRecord(order, stamp, str(msg.insect), int(msg.source), str(msg.method),
-                               np.array(msg.a_matrix_nd, dtype=float).reshape(4, 4),
-                               tuple(complex(m.real_uc, m.imag_uc) for m in msg.modes),
-                               tuple(str(m.kind) for m in msg.modes), float(msg.fit_quality), bool(msg.converged),
-                               int(msg.n_samples))
-            (identified if role == "identified" else derivatives).append(rec)
+                           f"{TYPES[role]}: {type(exc).__name__}: {exc}") from exc
+        try:
+            _collect(role, order, msg, cols, events, identified, derivatives)
+        except AttributeError as exc:   # the bag's schema lacks a field read here
+            raise BagError(f"{bag.path}: topic {message.topic}: the bag's {TYPES[role]} schema has "
+                           f"no field {exc.name!r}") from None
+    _check_finite(bag.path, state_topic, cols)
     states = StateStream(np.array(cols["order"], dtype=np.int64), np.array(cols["stamp"], dtype=np.int64),
                          np.array(cols["step"], dtype=np.int64), np.array(cols["wb"], dtype=np.int64),
                          np.array(cols["phase"], dtype=float), np.array(cols["x"], dtype=float).reshape(-1, 4),
@@ -136,6 +130,53 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
                          if cols["dx"] and len(cols["dx"]) == len(cols["step"]) else None)
     topics = {t: {"type": i.type_name, "messages": i.message_count} for t, i in sorted(bag.topics.items())}
     return BagStreams(str(path), states, tuple(events), tuple(identified), tuple(derivatives), topics), bag
+
+
+def _collect(role, order, msg, cols, events, identified, derivatives) -> None:
+    """Append one decoded message to its stream."""
+    import numpy as np
+
+    from insect_stability.bag_analysis import EventRecord, ReportRecord
+    stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+    if role == "state":
+        cols["order"].append(order)
+        cols["stamp"].append(stamp)
+        cols["step"].append(int(msg.step_index))
+        cols["wb"].append(int(msg.wingbeat_index))
+        cols["phase"].append(float(msg.phase))
+        cols["x"].append((msg.u_nd, msg.w_nd, msg.q_nd, msg.theta_rad))
+        cols["t"].append(float(msg.time_nd))
+        cols["status"].append(str(msg.status))
+        if hasattr(msg, "dtheta_rad"):      # newer BodyState: the deviation from the orbit
+            cols["dx"].append((msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+    elif role == "events":
+        events.append(EventRecord(order, stamp, int(msg.event_id), int(msg.effective_step), float(msg.du_nd),
+                                  float(msg.dw_nd), float(msg.dq_nd), float(msg.dtheta_rad), str(msg.description)))
+    else:
+        rec = ReportRecord(order, stamp, str(msg.insect), int(msg.source), str(msg.method),
+                           np.array(msg.a_matrix_nd, dtype=float).reshape(4, 4),
+                           tuple(complex(m.real_uc, m.imag_uc) for m in msg.modes),
+                           tuple(str(m.kind) for m in msg.modes), float(msg.fit_quality), bool(msg.converged),
+                           int(msg.n_samples))
+        (identified if role == "identified" else derivatives).append(rec)
+
+
+def _check_finite(path, topic, cols) -> None:
+    """Refuse body states with NaN or inf: dropping them silently would change A."""
+    import numpy as np
+
+    from .recording.bag_io import BagError
+    x = np.array(cols["x"], dtype=float).reshape(-1, 4)
+    t = np.array(cols["t"], dtype=float)
+    phase = np.array(cols["phase"], dtype=float)
+    bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(t) & np.isfinite(phase))
+    if cols["dx"] and len(cols["dx"]) == len(cols["step"]):
+        bad |= ~np.isfinite(np.array(cols["dx"], dtype=float).reshape(-1, 4)).all(axis=1)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise BagError(f"{path}: {topic}: {int(bad.sum())} body states with non-finite values "
+                       f"(first: step {cols['step'][first]}, message {cols['order'][first]}); "
+                       "the analysis refuses them rather than fit around them")
 
 
 def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=False, **topics):
@@ -184,12 +225,8 @@ def run(args: argparse.Namespace) -> int:
 
     from .recording.bag_io import BagError
 
-    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
-        print(f"{PROG}: error: --out {args.out}: exists and is not a directory", file=sys.stderr)
-        return 2
-    if args.steps_per_wingbeat is not None and args.steps_per_wingbeat < 2:
-        print(f"{PROG}: error: --steps-per-wingbeat must be at least 2", file=sys.stderr)
-        return 2
+    if args.out:
+        check_output_dir(args.out, "--out", files=OUTPUT_FILES, force=args.force)
     topics = dict(state_topic=args.state_topic, events_topic=args.events_topic,
                   identified_topic=args.identified_topic, derivatives_topic=args.derivatives_topic)
     try:

@@ -9,9 +9,11 @@ node in this process (so node start-up, trim and periodic-orbit solving are not 
 from __future__ import annotations
 
 import argparse
+
 import sys
 import time
 
+from .arguments import STEPS_PER_WINGBEAT, int_range
 from .clock_watch import ClockWatch, with_extra_clock_subscriber
 
 
@@ -47,8 +49,8 @@ def in_process_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insects", nargs="+", default=["hoverfly", "hawkmoth"])
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
-    parser.add_argument("--wingbeats", type=int, default=40)
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64)
+    parser.add_argument("--wingbeats", type=int_range(1), default=40)
 
 
 def bench_bus(args: argparse.Namespace) -> int:

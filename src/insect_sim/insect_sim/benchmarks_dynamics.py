@@ -15,11 +15,14 @@ from a cached geometry, and one held-load RK4 step.  One core, wall time (best o
 from __future__ import annotations
 
 import argparse
+
 import json
 import sys
 import time
 
 import numpy as np
+
+from .arguments import int_range, positive_float
 
 
 def _plain_loop(system, y0, steps):
@@ -128,8 +131,8 @@ def bench_dynamics(args: argparse.Namespace) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insect", default="hoverfly")
-    parser.add_argument("--wingbeats", type=float, default=10.0)
-    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--wingbeats", type=positive_float, default=10.0)
+    parser.add_argument("--batch", type=int_range(1), default=64)
     parser.add_argument("--json", action="store_true")
 
 

@@ -23,6 +23,7 @@ message to be acknowledged before it exits.
 from __future__ import annotations
 
 import argparse
+
 import json
 import os
 import statistics
@@ -33,6 +34,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from .arguments import int_range
 from .clock_watch import ClockWatch, with_extra_clock_subscriber
 
 CLOCK_DT_NS = 1_000_000  # the publisher's simulated time step: 1 ms per message
@@ -384,21 +386,21 @@ def launcher_run_graph(insect: str = 'hoverfly', wingbeats: int = 21, steps_per_
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--count', type=int, default=20000,
+    parser.add_argument('--count', type=int_range(1), default=20000,
                         help='messages per measurement (default: %(default)s)')
-    parser.add_argument('--topics', type=int, default=4, help='topics (default: %(default)s)')
+    parser.add_argument('--topics', type=int_range(1), default=4, help='topics (default: %(default)s)')
     parser.add_argument('--kind', choices=('body_state', 'wrench'), default=None,
                         help='payload type (default: insect_msgs/BodyState if built, '
                              'else geometry_msgs/WrenchStamped)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default=None,
                         help='chunk compression (default: the recorder\'s)')
-    parser.add_argument('--chunk-size', type=int, default=256 * 1024, metavar='BYTES')
-    parser.add_argument('--repeat', type=int, default=3,
+    parser.add_argument('--chunk-size', type=int_range(1024), default=256 * 1024, metavar='BYTES')
+    parser.add_argument('--repeat', type=int_range(1), default=3,
                         help='repetitions; the best is shown (default: %(default)s)')
-    parser.add_argument('--overhead-wingbeats', type=int, default=21, metavar='N',
+    parser.add_argument('--overhead-wingbeats', type=int_range(0), default=21, metavar='N',
                         help='wingbeats of each lock-step run of the node graph for the recording '
                              'overhead (0: skip it; default: %(default)s)')
-    parser.add_argument('--overhead-repeat', type=int, default=3,
+    parser.add_argument('--overhead-repeat', type=int_range(1), default=3,
                         help='lock-step runs with and without the recorder (default: %(default)s)')
     parser.add_argument('--overhead-insect', default='hoverfly', help='insect of the lock-step runs')
     parser.add_argument('--json', action='store_true', help='print one JSON object')

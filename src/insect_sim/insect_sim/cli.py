@@ -8,6 +8,12 @@ that exposes::
 
 A module is imported only when its subcommand runs (or its ``--help`` is asked for), so
 ``insect-hover --help`` is fast and a broken module breaks only its own subcommand.
+
+Bad input never ends in a traceback: a bad option is refused by the parser, and the domain
+errors a command raises (:func:`domain_errors`: a bad insect file, a bad bag, a bad option value,
+a trim that fails for the insect given) are printed as one line ``insect-hover CMD: error:
+<file or field>: <reason>`` with exit status 2. Any other exception is a bug and keeps its
+traceback.
 """
 import argparse
 import importlib
@@ -50,6 +56,25 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 PROG = 'insect-hover'
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (exit status 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f'{self.prog}: error: {message} (see --help)\n')
+
+
+def domain_errors() -> tuple[type[Exception], ...]:
+    """The error types of bad input, one per domain (imported when a command has run)."""
+    from insect_aero.insects import InsectParameterError
+    from insect_stability.trim import TrimError
+
+    from .arguments import UsageError
+    from .disturbances import DisturbanceError
+    from .recording.bag_io import BagError
+    from .recording.schemas import SchemaError
+    return (InsectParameterError, TrimError, UsageError, DisturbanceError, BagError, SchemaError)
+
+
 def _version() -> str:
     try:
         return importlib.metadata.version('insect_sim')
@@ -58,7 +83,7 @@ def _version() -> str:
 
 
 def _top_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog=PROG,
         description='Wingbeat-resolved flight simulator of hovering insects on ROS 2.',
         epilog=f"Run '{PROG} COMMAND --help' for the options of a command.",
@@ -90,11 +115,15 @@ def main(argv: list[str] | None = None) -> int:
               f'{module_path}: {type(error).__name__}: {error}', file=sys.stderr)
         return 1
 
-    sub = argparse.ArgumentParser(prog=f'{PROG} {args.command}', description=help_text)
+    sub = Parser(prog=f'{PROG} {args.command}', description=help_text)
     module.add_arguments(sub)
     sub_args = sub.parse_args(rest)
+    errors = domain_errors()
     try:
         return int(module.run(sub_args))
+    except errors as error:
+        print(f'{PROG} {args.command}: error: {error}', file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f'{PROG} {args.command}: interrupted', file=sys.stderr)
         return 130

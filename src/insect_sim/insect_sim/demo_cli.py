@@ -12,7 +12,8 @@
 4. the report, ``report.md``: the tables against the paper, live vs offline vs derivative
    eigenvalues, the plots.
 
-Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory).
+Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory); a
+``DIR`` that holds the report of an earlier run is refused unless ``--force``.
 Progress goes to stderr. Exit codes: 0 done; 1 a stage failed (the message says which);
 2 bad input (unknown insect, bad option).
 """
@@ -27,6 +28,11 @@ import sys
 import time
 from pathlib import Path
 
+from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, positive_float
+
+#: the files of a run in DIR (an earlier run's are not replaced without --force)
+OUTPUT_FILES = ("report.md", "run.mcap", "analysis.json", "analysis.md")
+
 PROG = "insect-hover demo"
 #: 10 wingbeats per segment: the unstable oscillatory mode doubles in ~12 wingbeats, so longer
 #: segments leave the linear range (measured on the hoverfly: with 40, the slow subsidence is
@@ -39,11 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insect", default="hoverfly",
                         help="hoverfly (default), dronefly, cranefly, hawkmoth, bumblebee or a YAML file")
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default out/<insect>/)")
-    parser.add_argument("--segment-wingbeats", type=int, default=DEFAULT_SEGMENT_WINGBEATS,
+    parser.add_argument("--force", action="store_true", help="replace the outputs of an earlier run in DIR")
+    parser.add_argument("--segment-wingbeats", type=int_range(3), default=DEFAULT_SEGMENT_WINGBEATS,
                         help="wingbeats per disturbance segment of the bus run (4 segments; default "
                              f"{DEFAULT_SEGMENT_WINGBEATS})")
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
-    parser.add_argument("--timeout", type=float, default=600.0, help="give up on the bus run after this many seconds")
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
+                        help="lock-step steps per wingbeat, 8-4096 (default 64)")
+    parser.add_argument("--timeout", type=positive_float, default=600.0, help="give up on the bus run after this many seconds")
 
 
 def _say(text: str) -> None:
@@ -81,21 +89,12 @@ def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from insect_aero.insects import InsectParameterError, load_insect
+    from insect_aero.insects import load_insect
 
-    try:
-        insect = load_insect(args.insect)
-    except InsectParameterError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    if args.segment_wingbeats < 3:
-        print(f"{PROG}: error: --segment-wingbeats must be at least 3", file=sys.stderr)
-        return 2
+    insect = load_insect(args.insect)
     label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
-    out = Path(args.out) if args.out else Path("out") / label
-    if out.exists() and not out.is_dir():
-        print(f"{PROG}: error: {out}: exists and is not a directory", file=sys.stderr)
-        return 2
+    out = check_output_dir(Path(args.out) if args.out else Path("out") / label, "--out",
+                           files=OUTPUT_FILES, force=args.force)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.monotonic()
     timings = {}

@@ -11,12 +11,15 @@ import numpy as np
 
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
 
+from .arguments import STEPS_PER_WINGBEAT, positive_float
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insect", action="append", help="insect (repeatable; default: all five built-in)")
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
+                        help="lock-step steps per wingbeat, 8-4096 (default 64)")
     parser.add_argument("--scheme", choices=("coupled", "rk4"), default="coupled")
-    parser.add_argument("--wingbeats", type=float, default=None,
+    parser.add_argument("--wingbeats", type=positive_float, default=None,
                         help="length of each response (default: chosen per insect, 10-60)")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
 
@@ -58,10 +61,10 @@ def insect_report(test) -> dict:
 def run(args: argparse.Namespace) -> int:
     from .rigid_body_test import rigid_body_test
     names = args.insect or list(BUILTIN_INSECTS)
+    insects = [load_insect(name) for name in names]   # every file checked before any run
     reports = []
-    for name in names:
+    for name, insect in zip(names, insects):
         try:
-            insect = load_insect(name)
             print(f"identify: {insect.name} ...", file=sys.stderr)
             test = rigid_body_test(insect, args.steps_per_wingbeat, args.scheme, wingbeats=args.wingbeats,
                                    progress=True)

@@ -17,6 +17,7 @@ import threading
 import time
 from pathlib import Path
 
+from .arguments import STEPS_PER_WINGBEAT, UsageError, check_output_file, finite_float, int_range, positive_float
 from .launcher import Launcher, hover_graph, identification_script
 
 DEFAULT_SEGMENT_WINGBEATS = 40
@@ -26,45 +27,36 @@ DEFAULT_AMPLITUDE_ND = 0.005
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insect", default="hoverfly",
                         help="hoverfly, dronefly, cranefly, hawkmoth, bumblebee or a YAML file (default hoverfly)")
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
-    parser.add_argument("--segment-wingbeats", type=int, default=DEFAULT_SEGMENT_WINGBEATS,
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
+                        help="lock-step steps per wingbeat, 8-4096 (default 64)")
+    parser.add_argument("--segment-wingbeats", type=int_range(3), default=DEFAULT_SEGMENT_WINGBEATS,
                         help="wingbeats per identification segment (4 segments: u, w, q, theta)")
-    parser.add_argument("--amplitude", type=float, default=DEFAULT_AMPLITUDE_ND,
+    parser.add_argument("--amplitude", type=finite_float, default=DEFAULT_AMPLITUDE_ND,
                         help="size of each scripted step disturbance (U, U/c or rad)")
-    parser.add_argument("--wingbeats", type=int, default=None,
+    parser.add_argument("--wingbeats", type=int_range(1), default=None,
                         help="total wingbeats to run (default: the four segments plus one)")
     parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
     parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
+    parser.add_argument("--force", "--overwrite", dest="overwrite", action="store_true",
+                        help="replace an existing --record file")
     parser.add_argument("--single-process", action="store_true",
                         help="all nodes in this process under one executor (no recorder)")
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
-    parser.add_argument("--timeout", type=float, default=None, help="give up after this many seconds")
+    parser.add_argument("--timeout", type=positive_float, default=None, help="give up after this many seconds")
 
 
-def _check(args) -> str | None:
-    from insect_aero.insects import InsectParameterError, load_insect
-    try:
-        load_insect(args.insect)
-    except InsectParameterError as exc:
-        return str(exc)
-    if args.steps_per_wingbeat < 8:
-        return "--steps-per-wingbeat must be at least 8"
-    if args.segment_wingbeats < 3:
-        return "--segment-wingbeats must be at least 3"
-    if not (math.isfinite(args.amplitude) and 0 < args.amplitude <= 0.05):
-        return "--amplitude must be in (0, 0.05] (the linear range)"
+def _check(args) -> None:
+    """Every check of the options, before any process starts; raises a domain error."""
+    from insect_aero.insects import load_insect
+    load_insect(args.insect)
+    if not 0 < args.amplitude <= 0.05:
+        raise UsageError(f"--amplitude: must be in (0, 0.05] (the linear range), got {args.amplitude:g}")
     if args.record:
         if args.single_process:
-            return "--record needs separate processes (drop --single-process)"
-        path = Path(args.record)
-        if path.exists() and not args.overwrite:
-            return f"{path}: file exists (use --overwrite to replace it)"
-        if not path.parent.exists():
-            return f"{path.parent}: no such directory"
-    return None
+            raise UsageError("--record: needs separate processes (drop --single-process)")
+        check_output_file(args.record, "--record", force=args.overwrite)
 
 
 def plan(args):
@@ -172,10 +164,7 @@ def run_single_process(args, script, max_steps) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = _check(args)
-    if problem:
-        print(f"insect-hover launch: error: {problem}", file=sys.stderr)
-        return 2
+    _check(args)
     script, max_steps = plan(args)
     if args.single_process:
         return run_single_process(args, script, max_steps)

@@ -201,12 +201,16 @@ def compare_with_linear(result: SimulationResult, a_matrix_nd: np.ndarray,
     for _ in range(strobe.shape[0] - 1):
         lin.append(step @ lin[-1])
     lin = np.array(lin)
-    scale = max(float(np.max(np.abs(lin))), 1e-300)
-    rel = np.max(np.abs(strobe - lin), axis=1) / scale
+    scale = float(np.max(np.abs(lin)))
     stop = strobe.shape[0]
     if result.first_nonlinear_step is not None:
         stop = max(1, result.first_nonlinear_step // n)
+    if scale == 0.0:   # no disturbance: the linear response is zero, a relative error undefined
+        rel_linear = rel_whole = None
+    else:
+        rel = np.max(np.abs(strobe - lin), axis=1) / scale
+        rel_linear, rel_whole = float(np.max(rel[:stop])), float(np.max(rel))
     return {"samples": int(strobe.shape[0]),
-            "max_rel_error_linear_range": float(np.max(rel[:stop])),
-            "max_rel_error_whole_run": float(np.max(rel)),
+            "max_rel_error_linear_range": rel_linear,
+            "max_rel_error_whole_run": rel_whole,
             "final_deviation_nd": strobe[-1].tolist(), "final_linear_nd": lin[-1].tolist()}

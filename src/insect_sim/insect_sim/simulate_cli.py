@@ -11,6 +11,8 @@ import numpy as np
 
 from insect_aero.insects import InsectParameterError, load_insect
 
+from .arguments import STEPS_PER_WINGBEAT, check_output_file, positive_float
+
 SCHEMES = ("coupled", "rk4", "adaptive")
 
 
@@ -19,13 +21,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--disturb", default="", metavar="NAME=VALUE[,...]",
                         help="initial disturbance: du, dw, dq (non-dimensional), dtheta (rad), "
                              "impulse_x, impulse_z (N s), impulse_m (N m s); e.g. du=0.01")
-    parser.add_argument("--wingbeats", type=float, default=50.0, help="length of the run (default 50)")
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
+    parser.add_argument("--wingbeats", type=positive_float, default=50.0, help="length of the run (default 50)")
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
+                        help="lock-step steps per wingbeat, 8-4096 (default 64)")
     parser.add_argument("--scheme", choices=SCHEMES, default="coupled",
                         help="coupled (node-graph scheme, default), rk4 (monolithic), adaptive (scipy reference)")
     parser.add_argument("--load-mode", choices=("step", "midpoint"), default="midpoint",
                         help="coupled scheme: kinematics sample time of the held loads (default midpoint)")
-    parser.add_argument("--out", help="write the trajectory as CSV here")
+    parser.add_argument("--out", help="write the trajectory as CSV here (checked before the run)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out file")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
@@ -39,14 +43,14 @@ def run(args: argparse.Namespace) -> int:
     from .responses import compare_with_linear, to_nd
     from .rigid_body_test import derivative_matrix
 
+    if args.out:
+        check_output_file(args.out, "--out", force=args.force)
     try:
         insect = load_insect(args.insect)
         dist = parse_disturbance(args.disturb)
-        if not (args.wingbeats > 0 and np.isfinite(args.wingbeats)):
-            raise ValueError(f"--wingbeats must be positive, got {args.wingbeats}")
         trim = solve_trim(insect)
         if not trim.success:
-            raise ValueError(trim.message)
+            raise ValueError(f"{args.insect}: no trim (hover equilibrium) found: {trim.message}")
         system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
         print(f"{insect.name}: trim found; shooting for the periodic orbit", file=sys.stderr)
         orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
@@ -89,10 +93,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"{insect.name} [{res.scheme}]: status {res.status}: {res.message}")
         if lin.get("samples"):
             print(f"  once-per-wingbeat response vs linear model (derivatives): max relative difference "
-                  f"{lin['max_rel_error_linear_range']:.3g} in the linear range")
+                  f"{_relative(lin['max_rel_error_linear_range'])} in the linear range")
             print(f"  vs linearised full dynamics (Floquet): "
-                  f"{summary['vs_linear_floquet']['max_rel_error_linear_range']:.3g}")
+                  f"{_relative(summary['vs_linear_floquet']['max_rel_error_linear_range'])}")
     return 0
+
+
+def _relative(value) -> str:
+    """A relative difference, or n/a where the linear response is zero (no disturbance)."""
+    return "n/a (no disturbance: the linear response is zero)" if value is None else f"{value:.3g}"
 
 
 def _write_csv(path: str, res, sc) -> None:

@@ -137,6 +137,6 @@ def test_refuses_an_existing_file_before_anything(tmp_path):
     with Children(ros_env(69)) as children:
         recorder = children.start(*RECORDER, bag)
         assert recorder.wait() == 2
-        assert f'{bag}: file exists (use --overwrite' in recorder.output()
+        assert f'{bag}: exists (use --force' in recorder.output()
         assert 'recording' not in recorder.output()
     assert bag.read_bytes() == b'previous run'

@@ -23,8 +23,19 @@ from .trim import TrimError, solve_trim
 TARGET_TOTAL_S = 2.0
 
 
+def _at_least_one(text: str) -> int:
+    """argparse type: an integer >= 1 (this pure library does not import the CLI's helpers)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--repeat", type=int, default=1,
+    parser.add_argument("--repeat", type=_at_least_one, default=1,
                         help="run the whole set N times and report the fastest (default 1)")
 
 

@@ -23,7 +23,7 @@ from ..insects import load_insect
 from ..kinematics import WingAngles
 from ..nondim import reference_scales
 from .graph import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH, WING_STATE_FIELDS, run_nodes,
-                    wait_for_subscribers)
+                    parameter_value, wait_for_subscribers)
 
 
 _ANGLE_FIELDS = tuple(field for field, _attr in WING_STATE_FIELDS)   # in WingAngles order
@@ -62,7 +62,8 @@ class AeroNode(Node):
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
                 read_only=True)).value
-        self._insect = load_insect(insect_name)
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._model = wing_model(self._insect)
         self._scales = reference_scales(self._insect)
         self._pending_kin: dict[int, WingKinematics] = {}

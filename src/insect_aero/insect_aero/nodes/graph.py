@@ -6,7 +6,10 @@ insect_sim) share one definition of the graph's interface; docs/node_graph.md do
 
 from __future__ import annotations
 
+import sys
 import time
+from contextlib import contextmanager
+from pathlib import Path
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -86,12 +89,39 @@ def spin_until(executor, stop: StopFlag, done=lambda: False, poll_s: float = 0.0
         executor.spin_once(timeout_sec=poll_s)
 
 
+class ParameterError(ValueError):
+    """A node parameter with a bad value; the message is ``parameter <name>: <reason>``."""
+
+
+@contextmanager
+def parameter_value(name: str, *errors: type[Exception]):
+    """Turn the domain error (``ValueError`` by default, e.g. InsectParameterError) raised while
+    a parameter's value is interpreted into a :class:`ParameterError` naming the parameter."""
+    try:
+        yield
+    except (errors or (ValueError,)) as error:
+        raise ParameterError(f"parameter {name}: {error}") from None
+
+
+def _bad_parameter_message(error: Exception) -> str:
+    """One line for an rclpy parameter exception (range, type) or a :class:`ParameterError`.
+
+    rclpy's exceptions read ``<message>: <parameter name>``; the name is put first."""
+    text = " ".join(str(error).split())
+    if isinstance(error, ParameterError) or ": " not in text:
+        return text
+    message, name = text.rsplit(": ", 1)
+    return f"parameter {name}: {message.replace(' for parameter.', '.')}"
+
+
 def run_nodes(make_nodes, args=None, done=None) -> int:
     """The ``main()`` of a node process: init rclpy with our signal handling, build the nodes,
     spin them on one EventsExecutor until SIGINT/SIGTERM or ``done(nodes)``; call each node's
     ``on_shutdown(signalled=...)`` if it has one; return the exit code (``exit_code`` of the
-    first node that has one, else 0)."""
+    first node that has one, else 0). A node that refuses a parameter value (rclpy's range and
+    type checks, or :class:`ParameterError`) ends the process with one ERROR line and status 2."""
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -99,7 +129,13 @@ def run_nodes(make_nodes, args=None, done=None) -> int:
     stop = StopFlag().install()
     code = 0
     with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
-        nodes = list(make_nodes())
+        try:
+            nodes = list(make_nodes())
+        except (ParameterError, ParameterException) as error:
+            # a bad parameter: one ERROR line naming it, exit status 2, no traceback
+            rclpy.logging.get_logger(Path(sys.argv[0]).stem or "node").error(
+                _bad_parameter_message(error))
+            return 2
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)

@@ -5,7 +5,11 @@ Run as ``player FILE.mcap`` (``ros2 run insect_sim player FILE.mcap``) or
 
 - The whole file is validated first (:func:`insect_sim.recording.bag_io.open_bag`); a corrupt,
   truncated or non-ROS file, or a ``--topics`` name the bag does not have, is an error (exit 2)
-  and nothing is published. ``--recover`` plays the complete chunks of an unfinalised file.
+  and nothing is published. Then each played topic's schema is compared with the installed
+  definition of its type (comments and spacing aside), and every message is decoded with the
+  installed type (:func:`check_playable`): a changed schema (a renamed or retyped field) or a
+  message that does not decode is an error naming the topic (and the message), before the
+  first publish. ``--recover`` plays the complete chunks of an unfinalised file.
 - Messages are published raw (the recorded CDR bytes), in file order (the order the recorder
   received them), each topic on one publisher: reliable, KEEP_ALL history, transient-local if
   the recorded publishers offered it (``offered_qos_profiles``). A KEEP_ALL reliable write
@@ -25,6 +29,7 @@ import signal
 import sys
 import time
 
+from insect_sim.arguments import int_range, positive_float
 from insect_sim.recording import bag_io
 from insect_sim.recording.qos import playback_qos, profiles_from_yaml
 
@@ -36,18 +41,18 @@ PUBLISHER_DEPTH = 1000
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('bag', metavar='FILE.mcap', help='the MCAP file to play')
     timing = parser.add_mutually_exclusive_group()
-    timing.add_argument('--rate', type=float, default=1.0,
+    timing.add_argument('--rate', type=positive_float, default=1.0,
                         help='play at this multiple of the recorded timing (default: 1.0)')
     timing.add_argument('--fast', action='store_true',
                         help='as fast as the subscribers accept (order and content kept)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', default=None,
                         help='play only these topics (default: all)')
-    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+    parser.add_argument('--wait-for-subscribers', type=int_range(0), default=0, metavar='N',
                         help='before the first message, wait until each played topic (or each '
                              'of --wait-topics) has N matched subscriptions (default: 0)')
     parser.add_argument('--wait-topics', nargs='+', metavar='TOPIC', default=None,
                         help='the topics --wait-for-subscribers applies to (default: all played)')
-    parser.add_argument('--wait-timeout', type=float, default=30.0, metavar='SECONDS',
+    parser.add_argument('--wait-timeout', type=positive_float, default=30.0, metavar='SECONDS',
                         help='give up waiting for subscribers after this long (default: 30)')
     parser.add_argument('--no-clock', action='store_true',
                         help='do not publish /clock from the log times')
@@ -85,6 +90,38 @@ def wait_acked(publishers, timeout_s: float) -> bool:
     return True
 
 
+def _normalised(definition: str) -> list[str]:
+    """The lines of a ``ros2msg`` definition without comments, blank lines and spacing."""
+    lines = (' '.join(raw.split('#', 1)[0].split()) for raw in definition.splitlines())
+    return [line for line in lines if line]
+
+
+def check_playable(bag, played: list[str], classes: dict) -> None:
+    """Raise :class:`bag_io.BagError` unless every played topic's schema is the installed
+    definition of its type and every message decodes with the installed type."""
+    from rclpy.serialization import deserialize_message
+
+    from insect_sim.recording.schemas import SchemaError, full_definition
+    for topic in played:
+        info = bag.topics[topic]
+        try:
+            installed = full_definition(info.type_name)
+        except SchemaError as error:
+            raise bag_io.BagError(f'{bag.path}: topic {topic}: cannot play: {error}') from None
+        if _normalised(info.definition) != _normalised(installed):
+            raise bag_io.BagError(
+                f"{bag.path}: topic {topic}: the bag's {info.type_name} schema differs from the "
+                'installed one (a field renamed, added or retyped): cannot publish it as that type')
+    wanted = set(played)
+    for order, message in enumerate(bag.messages(wanted)):
+        try:
+            deserialize_message(message.data, classes[message.topic])
+        except RuntimeError as error:   # rclpy's RMWError: the CDR bytes do not fit the type
+            raise bag_io.BagError(
+                f'{bag.path}: message {order} on {message.topic} does not decode as '
+                f'{bag.topics[message.topic].type_name}: {str(error).split(",")[0]}') from None
+
+
 def _error(text: str) -> int:
     print(f'player: error: {text}', file=sys.stderr, flush=True)
     return 2
@@ -119,6 +156,10 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
                for t in played}
     except (ImportError, AttributeError, ValueError) as error:
         return _error(f'{path}: cannot play: {error}')
+    try:
+        check_playable(bag, played, classes)
+    except bag_io.BagError as error:
+        return _error(str(error))
     make_clock = clock and CLOCK_TOPIC not in played
 
     import rclpy
@@ -212,8 +253,6 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    if args.wait_for_subscribers < 0:
-        return _error('--wait-for-subscribers must be >= 0')
     return play(args.bag, rate=args.rate, fast=args.fast, topics=args.topics,
                 wait_for_subscribers=args.wait_for_subscribers, wait_topics=args.wait_topics,
                 wait_timeout_s=args.wait_timeout, clock=not args.no_clock, loop=args.loop,

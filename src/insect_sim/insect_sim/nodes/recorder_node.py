@@ -30,6 +30,7 @@ import time
 from dataclasses import dataclass
 
 from insect_aero.nodes.graph import StopFlag
+from insect_sim.arguments import int_range, positive_float
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 
@@ -42,7 +43,7 @@ DEFAULT_DISCOVERY_PERIOD_S = 0.1
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('output', metavar='FILE.mcap', help='the MCAP file to write')
-    parser.add_argument('--overwrite', action='store_true',
+    parser.add_argument('--force', '--overwrite', dest='overwrite', action='store_true',
                         help='replace FILE.mcap if it exists (default: refuse)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', default=None,
                         help='record only these topics (default: every topic, also those '
@@ -50,13 +51,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--exclude', nargs='+', metavar='TOPIC', default=[],
                         help=f'topics not to record (always left out: '
                              f'{", ".join(DEFAULT_EXCLUDE)}, unless given in --topics)')
-    parser.add_argument('--chunk-size', type=int, default=bag_io.DEFAULT_CHUNK_SIZE,
+    parser.add_argument('--chunk-size', type=int_range(1024), default=bag_io.DEFAULT_CHUNK_SIZE,
                         metavar='BYTES',
                         help='uncompressed chunk size; a crash loses at most one chunk '
                              '(default: %(default)s)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default=None,
                         help='chunk compression (default: zstd if available, else lz4)')
-    parser.add_argument('--discovery-period', type=float, default=DEFAULT_DISCOVERY_PERIOD_S,
+    parser.add_argument('--discovery-period', type=positive_float, default=DEFAULT_DISCOVERY_PERIOD_S,
                         metavar='SECONDS',
                         help='how often to look for new topics (default: %(default)s)')
     parser.add_argument('--quiet', action='store_true', help='print only errors and the summary')
@@ -233,11 +234,11 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         writer = bag_io.BagWriter(output, overwrite=overwrite, chunk_size=chunk_size,
                                   compression=codec)
     except FileExistsError:
-        print(f'recorder: error: {output}: file exists (use --overwrite to replace it)',
+        print(f'recorder: error: {output}: exists (use --force to replace it)',
               file=sys.stderr)
         return 2
     except (OSError, bag_io.BagError) as error:
-        print(f'recorder: error: {output}: cannot create: {error}', file=sys.stderr)
+        print(f'recorder: error: {output}: cannot create: {error.strerror or error}', file=sys.stderr)
         return 2
 
     import rclpy
@@ -279,12 +280,6 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    if args.chunk_size < 1024:
-        print('recorder: error: --chunk-size must be at least 1024 bytes', file=sys.stderr)
-        return 2
-    if not args.discovery_period > 0:
-        print('recorder: error: --discovery-period must be positive', file=sys.stderr)
-        return 2
     return record(args.output, overwrite=args.overwrite, only_topics=args.topics,
                   exclude=args.exclude, chunk_size=args.chunk_size,
                   compression=args.compression, discovery_period_s=args.discovery_period,

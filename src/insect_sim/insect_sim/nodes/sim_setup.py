@@ -9,7 +9,8 @@ from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
 from insect_aero.insects import InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales
-from insect_stability.trim import TrimResult, solve_trim
+from insect_aero.nodes.graph import ParameterError, parameter_value
+from insect_stability.trim import TrimError, TrimResult, solve_trim
 
 from ..coupling import DEFAULT_LOAD_MODE, LOAD_MODES
 from ..dynamics import BodyWingSystem, make_system
@@ -28,10 +29,13 @@ class SimulationSetup:
 
 
 def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
+    """The setup of the simulation nodes; a bad value raises ParameterError naming it."""
     if load_mode not in LOAD_MODES:
-        raise ValueError(f"load_mode must be one of {LOAD_MODES}, got {load_mode!r}")
-    insect = load_insect(insect_name)
-    trim = solve_trim(insect).require()
+        raise ParameterError(f"parameter load_mode: {load_mode!r} is not one of {', '.join(LOAD_MODES)}")
+    with parameter_value("insect"):
+        insect = load_insect(insect_name)
+    with parameter_value("insect", TrimError):
+        trim = solve_trim(insect).require()
     return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
 
 

@@ -463,7 +463,7 @@ def recover_bag(source: str | os.PathLike, destination: str | os.PathLike, *,
     if source.resolve() == destination.resolve():
         raise BagError(f'{destination}: the recovered copy must be a different file')
     if destination.exists() and not overwrite:
-        raise FileExistsError(f'{destination}: exists (use --overwrite to replace it)')
+        raise FileExistsError(f'{destination}: exists (use --force to replace it)')
     bag = open_bag(source, allow_unfinalised=True)
     with BagWriter(destination, overwrite=overwrite,
                    library=f'{LIBRARY} (recovered from {source.name})') as writer:

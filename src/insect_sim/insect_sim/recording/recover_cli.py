@@ -7,17 +7,19 @@ The source is validated first (a corrupt or non-ROS file is an error and nothing
 import argparse
 import sys
 
+from insect_sim.arguments import check_output_file
 from insect_sim.recording import bag_io
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('source', metavar='DAMAGED.mcap', help='the bag to recover')
     parser.add_argument('destination', metavar='FIXED.mcap', help='the finalised copy to write')
-    parser.add_argument('--overwrite', action='store_true',
+    parser.add_argument('--force', '--overwrite', dest='overwrite', action='store_true',
                         help='replace FIXED.mcap if it exists (default: refuse)')
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_file(args.destination, force=args.overwrite)
     try:
         bag = bag_io.recover_bag(args.source, args.destination, overwrite=args.overwrite)
     except FileExistsError as error:

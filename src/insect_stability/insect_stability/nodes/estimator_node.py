@@ -19,14 +19,15 @@ from rclpy.node import Node
 
 from insect_aero.insects import load_insect
 from insect_aero.nodes.graph import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
-                                     TOPIC_IDENTIFIED, TOPIC_STATE, run_nodes)
+                                     TOPIC_IDENTIFIED, TOPIC_STATE, ParameterError, parameter_value,
+                                     run_nodes)
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
 
 from ..derivatives import compute_derivatives
 from ..linear_model import EigenAnalysis, analyse_matrix, system_matrix
 from ..online_estimator import METHODS, OnlineEstimator
-from ..trim import solve_trim
+from ..trim import TrimError, solve_trim
 
 
 def eigenmode_msgs(analysis: EigenAnalysis) -> list[Eigenmode]:
@@ -73,9 +74,13 @@ class EstimatorNode(Node):
         min_events = self.declare_parameter("min_events", 4, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
-        self._insect = load_insect(insect_name)
+        if method not in METHODS:
+            raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._scales = reference_scales(self._insect)
-        trim = solve_trim(self._insect).require()
+        with parameter_value("insect", TrimError):
+            trim = solve_trim(self._insect).require()
         derivatives = compute_derivatives(self._insect, trim).derivatives
         self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
                                                    source="derivatives")

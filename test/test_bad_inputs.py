@@ -1,0 +1,624 @@
+"""Bad input, table-driven: every row is one bad input to a real command; each must end with
+exit status 2 (a node: non-zero), one clear line on stderr naming the file or field and the
+reason, no traceback, and nothing written or changed.
+
+Rows run the `insect-hover` entry point (:func:`insect_sim.cli.main`) in this process, which is
+what the console script does (an exception escaping ``main()`` is a traceback there), except
+where the process boundary matters: commands that start ROS processes (``launch``, ``play``,
+``record``) and the node executables with ``--ros-args`` run as subprocesses.
+
+``python -m pytest test/test_bad_inputs.py -k count`` prints the traceback count over the table.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import math
+import os
+import re
+import subprocess
+import sys
+import traceback
+from pathlib import Path
+from typing import Callable
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.executable).parent
+HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
+HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
+SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
+
+
+# ------------------------------------------------------------------ insect files
+
+def t1(field: str, raw: str | None) -> str:
+    """hoverfly.yaml with table1.<field> set to the raw YAML text (None: the line removed)."""
+    pattern = re.compile(rf'^  {field}: .*\n', re.MULTILINE)
+    assert pattern.search(HOVERFLY_TEXT), field
+    return pattern.sub('' if raw is None else f'  {field}: {raw}\n', HOVERFLY_TEXT, count=1)
+
+
+def md(field: str, raw: str | None) -> str:
+    """hoverfly.yaml with model.<field>.value set to the raw YAML text (None: entry removed)."""
+    pattern = re.compile(rf'^  {field}:\n    value: .*\n    source: .*\n', re.MULTILINE)
+    match = pattern.search(HOVERFLY_TEXT)
+    assert match, field
+    source = match.group(0).splitlines()[2]
+    new = '' if raw is None else f'  {field}:\n    value: {raw}\n{source}\n'
+    return HOVERFLY_TEXT[:match.start()] + new + HOVERFLY_TEXT[match.end():]
+
+
+TABLE1 = ('mass_mg', 'wing_length_mm', 'mean_chord_mm', 'r2_over_R', 'body_length_over_R',
+          'l1_over_body_length', 'free_body_angle_deg', 'pitch_inertia_kg_m2',
+          'stroke_amplitude_deg', 'wingbeat_frequency_hz', 'stroke_plane_angle_deg',
+          'body_angle_deg')
+MODEL = ('air_density_kg_m3', 'gravity_m_s2', 'wing_mass_fraction',
+         'pitch_axis_from_leading_edge_nd', 'flip_fraction')
+# a value far outside the plausible range of each field (above it), and one below it
+TOO_HIGH = {'mass_mg': '1.0e6', 'wing_length_mm': '900', 'mean_chord_mm': '400',
+            'r2_over_R': '0.9', 'body_length_over_R': '9', 'l1_over_body_length': '0.9',
+            'free_body_angle_deg': '150', 'pitch_inertia_kg_m2': '0.5',
+            'stroke_amplitude_deg': '270', 'wingbeat_frequency_hz': '5000',
+            'stroke_plane_angle_deg': '85', 'body_angle_deg': '120',
+            'air_density_kg_m3': '1000', 'gravity_m_s2': '98.1', 'wing_mass_fraction': '0.3',
+            'pitch_axis_from_leading_edge_nd': '0.9', 'flip_fraction': '0.9'}
+TOO_LOW = {'mass_mg': '1.0e-6', 'wing_length_mm': '0.01', 'mean_chord_mm': '0.001',
+           'r2_over_R': '0.35', 'body_length_over_R': '0.1', 'free_body_angle_deg': '5',
+           'pitch_inertia_kg_m2': '1.84e-30', 'stroke_amplitude_deg': '5',
+           'wingbeat_frequency_hz': '1', 'stroke_plane_angle_deg': '-60',
+           'body_angle_deg': '-10', 'air_density_kg_m3': '0.01', 'gravity_m_s2': '1.6',
+           'wing_mass_fraction': '1e-7', 'flip_fraction': '0.001'}
+# fields whose plausible range holds zero (so 0 is not a bad input for them)
+ZERO_OK = {'l1_over_body_length', 'stroke_plane_angle_deg', 'pitch_axis_from_leading_edge_nd'}
+
+
+# ------------------------------------------------------------------ bad bags
+
+def _body_state(k: int, spw: int = 64):
+    from insect_msgs.msg import BodyState
+    m = BodyState()
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 97_656, 1_000_000_000)
+    m.header.frame_id = 'world'
+    m.step_index, m.wingbeat_index, m.phase = k, k // spw, (k % spw) / spw
+    m.u_nd, m.w_nd, m.q_nd, m.theta_rad = 1e-4 * k, 0.0, 0.0, 0.0
+    m.status = 'ok'
+    return m
+
+
+def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
+               payload: Callable[[bytes, int], bytes] | None = None, count: int = 40) -> Path:
+    """A real MCAP bag of BodyState and DisturbanceEvent, with an optional fault."""
+    from rclpy.serialization import serialize_message
+
+    from insect_sim.recording.bag_io import BagWriter
+    from insect_sim.recording.qos import QosValues, profiles_to_yaml
+    from insect_sim.recording.schemas import full_definition
+
+    state, event = 'insect_msgs/msg/BodyState', 'insect_msgs/msg/DisturbanceEvent'
+    with BagWriter(path) as writer:
+        writer.add_topic('/insect/body_state', state, definition or full_definition(state),
+                         profiles_to_yaml([QosValues()]))
+        writer.add_topic('/insect/disturbance_events', event, full_definition(event),
+                         profiles_to_yaml([QosValues()]))
+        for k in range(count):
+            msg = _body_state(k)
+            if mutate is not None:
+                mutate(msg, k)
+            data = serialize_message(msg)
+            if payload is not None:
+                data = payload(data, k)
+            writer.write('/insect/body_state', data, k * 97_656, k * 97_656)
+    return path
+
+
+def renamed_field_definition() -> str:
+    from insect_sim.recording.schemas import full_definition
+    text = full_definition('insect_msgs/msg/BodyState')
+    assert re.search(r'^float64 u_nd\b', text, re.MULTILINE)
+    return re.sub(r'^float64 u_nd\b', 'float64 forward_speed_nd', text, count=1, flags=re.MULTILINE)
+
+
+def broken_schema_definition() -> str:
+    from insect_sim.recording.schemas import full_definition
+    return full_definition('insect_msgs/msg/BodyState').replace('float64 u_nd', 'flaot64 u_nd', 1)
+
+
+def sample_bag_with_nan(path: Path) -> Path:
+    """The shipped sample bag, rewritten with three body states made NaN / inf."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from insect_msgs.msg import BodyState
+
+    from insect_sim.recording.bag_io import BagWriter, open_bag
+    source = open_bag(SAMPLE_BAG)
+    spoiled = 0
+    with BagWriter(path) as writer:
+        for topic, info in source.topics.items():
+            writer.add_topic(topic, info.type_name, info.definition, info.qos_yaml)
+        for message in source.messages():
+            data = message.data
+            if message.topic == '/insect/body_state' and spoiled < 3 and message.log_time_ns > 0:
+                msg = deserialize_message(data, BodyState)
+                if msg.step_index in (1000, 1001, 1002):
+                    msg.u_nd = (math.nan, math.inf, -math.inf)[spoiled]
+                    spoiled += 1
+                    data = serialize_message(msg)
+            writer.write(message.topic, data, message.log_time_ns, message.publish_time_ns)
+    assert spoiled == 3
+    return path
+
+
+BAGS: dict[str, Callable[[Path], Path]] = {
+    'renamed.mcap': lambda p: _write_bag(p, definition=renamed_field_definition()),
+    'broken_schema.mcap': lambda p: _write_bag(p, definition=broken_schema_definition()),
+    'truncated_cdr.mcap': lambda p: _write_bag(
+        p, payload=lambda data, k: data[: len(data) // 2] if k == 7 else data),
+    'nan_states.mcap': sample_bag_with_nan,
+    'good_small.mcap': lambda p: _write_bag(p),
+}
+
+
+# ------------------------------------------------------------------ the table
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    id: str
+    argv: tuple[str, ...]        # placeholders: {tmp} the case directory, {yaml} bad.yaml
+    message: str                 # regex the one stderr line must match (after formatting)
+    yaml: str | bytes | None = None          # content of {tmp}/bad.yaml
+    files: tuple[str, ...] = ()  # bags to build in {tmp} (names from BAGS)
+    existing: tuple[str, ...] = ()           # files created before the run; must stay unchanged
+    not_written: tuple[str, ...] = ()        # paths that must not exist afterwards
+    how: str = 'cli'             # cli: main() in-process; proc: subprocess; node: executable
+
+
+CASES: list[Case] = []
+
+
+def add(*args, **kwargs) -> None:
+    CASES.append(Case(*args, **kwargs))
+
+
+ANALYZE = ('analyze', '--insect', '{yaml}')
+YAML_FILE = r'{tmp}/bad\.yaml'
+
+# -- insect YAML: every field, every kind of bad value
+for field in TABLE1 + MODEL:
+    section = 'table1' if field in TABLE1 else 'model'
+    edit = t1 if field in TABLE1 else md
+    where = rf'{YAML_FILE}: {section}\.{field}'
+    add(f'yaml-{field}-missing', ANALYZE, rf'{where}: missing', edit(field, None))
+    add(f'yaml-{field}-text', ANALYZE, rf"{where}: expected a number, got 'abc'", edit(field, 'abc'))
+    add(f'yaml-{field}-bool', ANALYZE, rf'{where}: expected a number, got True', edit(field, 'true'))
+    add(f'yaml-{field}-list', ANALYZE, rf'{where}: expected a number', edit(field, '[1, 2]'))
+    add(f'yaml-{field}-nan', ANALYZE, rf'{where}: must be finite', edit(field, '.nan'))
+    add(f'yaml-{field}-inf', ANALYZE, rf'{where}: must be finite', edit(field, '.inf'))
+    add(f'yaml-{field}-huge-int', ANALYZE, rf'{where}: .*(too large|outside)', edit(field, '9' * 400))
+    add(f'yaml-{field}-negative', ANALYZE, rf'{where}: .*outside the plausible range',
+        edit(field, '-1000'))
+    if field not in ZERO_OK:
+        add(f'yaml-{field}-zero', ANALYZE, rf'{where}: .*outside the plausible range', edit(field, '0'))
+    add(f'yaml-{field}-too-high', ANALYZE, rf'{where}: .*outside the plausible range',
+        edit(field, TOO_HIGH[field]))
+    if field in TOO_LOW:
+        add(f'yaml-{field}-too-low', ANALYZE, rf'{where}: .*outside the plausible range',
+            edit(field, TOO_LOW[field]))
+
+add('yaml-non-utf8', ANALYZE, rf'{YAML_FILE}: not UTF-8 text',
+    HOVERFLY_TEXT.encode() + b'# caf\xe9\n')
+add('yaml-mass-in-grams', ANALYZE, rf'{YAML_FILE}: table1\.mass_mg: .*(plausible|density)',
+    t1('mass_mg', '0.0273'))
+add('yaml-no-planform-r2', ANALYZE, rf'{YAML_FILE}: table1\.r2_over_R: ', t1('r2_over_R', '0.95'))
+add('yaml-duplicate-key', ANALYZE, rf'{YAML_FILE}: .*duplicate key .*mass_mg',
+    HOVERFLY_TEXT.replace('  mass_mg: 27.3\n', '  mass_mg: 27.3\n  mass_mg: 30\n'))
+add('yaml-unknown-table1-key', ANALYZE, rf'{YAML_FILE}: table1: unknown field .*wing_span_mm',
+    HOVERFLY_TEXT.replace('  mass_mg: 27.3\n', '  mass_mg: 27.3\n  wing_span_mm: 20\n'))
+add('yaml-unknown-top-key', ANALYZE, rf'{YAML_FILE}: unknown field .*colour',
+    HOVERFLY_TEXT + 'colour: red\n')
+add('yaml-unknown-model-entry-key', ANALYZE, rf'{YAML_FILE}: model\.gravity_m_s2: unknown field .*unit',
+    HOVERFLY_TEXT.replace('    source: "standard gravity; as above"\n',
+                          '    source: "standard gravity; as above"\n    unit: m/s2\n'))
+add('yaml-model-no-source', ANALYZE, rf'{YAML_FILE}: model\.gravity_m_s2: .*source',
+    HOVERFLY_TEXT.replace('    source: "standard gravity; as above"\n', ''))
+add('yaml-model-not-mapping', ANALYZE, rf'{YAML_FILE}: model\.gravity_m_s2: expected a mapping',
+    re.sub(r'  gravity_m_s2:\n    value: 9.81\n    source: .*\n', '  gravity_m_s2: 9.81\n',
+           HOVERFLY_TEXT))
+add('yaml-not-yaml', ANALYZE, rf'{YAML_FILE}: not valid YAML', 'name: [unclosed\n')
+add('yaml-empty', ANALYZE, rf'{YAML_FILE}: top level must be a mapping', '')
+add('yaml-a-list', ANALYZE, rf'{YAML_FILE}: top level must be a mapping', '- 1\n- 2\n')
+add('yaml-no-name', ANALYZE, rf"{YAML_FILE}: 'name' must be a non-empty string",
+    HOVERFLY_TEXT.replace('name: hoverfly\n', ''))
+add('yaml-no-table1', ANALYZE, rf"{YAML_FILE}: missing section 'table1'",
+    HOVERFLY_TEXT.replace('table1:', 'tableone:'))
+add('yaml-pitch-inertia-implausible-gyration', ANALYZE,
+    rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2: .*radius of gyration',
+    t1('pitch_inertia_kg_m2', '1.84e-13'))
+add('yaml-wing-mass-exceeds-body', ANALYZE, rf'{YAML_FILE}: model\.wing_mass_fraction: ',
+    md('wing_mass_fraction', '0.6'))
+add('analyze-unknown-insect', ('analyze', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('analyze-missing-file', ('analyze', '--insect', '{tmp}/missing.yaml'),
+    r'{tmp}/missing\.yaml: no such file')
+add('analyze-directory', ('analyze', '--insect', '{tmp}'), r'{tmp}: is a directory')
+add('analyze-bad-option', ('analyze', '--bogus'), r'unrecognized arguments: --bogus')
+
+# -- simulate
+SIM = ('simulate', '--wingbeats', '2')
+for value, reason in (('-3', 'positive'), ('0', 'positive'), ('nan', 'finite'), ('inf', 'finite'),
+                      ('abc', 'not a number'), ('1e400', 'finite')):
+    add(f'simulate-wingbeats-{value}', ('simulate', '--wingbeats', value),
+        rf'--wingbeats: .*{reason}')
+for value, reason in (('-1', 'at least 8'), ('0', 'at least 8'), ('4', 'at least 8'),
+                      ('abc', 'not an integer'), ('100000000', 'at most 4096'), ('2.5', 'not an integer')):
+    add(f'simulate-steps-{value}', (*SIM, '--steps-per-wingbeat', value),
+        rf'--steps-per-wingbeat: .*{reason}')
+add('simulate-insect-yaml', (*SIM, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.mass_mg: ',
+    t1('mass_mg', '0.0273'))
+add('simulate-out-missing-dir', (*SIM, '--out', '{tmp}/nodir/run.csv'),
+    r'--out {tmp}/nodir/run\.csv: directory {tmp}/nodir does not exist',
+    not_written=('nodir',))
+add('simulate-out-unwritable-dir', (*SIM, '--out', '/proc/run.csv'), r'--out /proc/run\.csv: ')
+add('simulate-out-existing', (*SIM, '--out', '{tmp}/old.csv'),
+    r'--out {tmp}/old\.csv: exists \(use --force to replace it\)', existing=('old.csv',))
+add('simulate-out-is-dir', (*SIM, '--out', '{tmp}'), r'--out {tmp}: is a directory')
+add('simulate-out-under-a-file', (*SIM, '--out', '{tmp}/old.csv/run.csv'),
+    r'--out {tmp}/old\.csv/run\.csv: .*not a directory', existing=('old.csv',))
+add('simulate-disturb-unknown', (*SIM, '--disturb', 'dx=0.1'), r'dx')
+add('simulate-disturb-nan', (*SIM, '--disturb', 'du=nan'), r'du')
+add('simulate-disturb-text', (*SIM, '--disturb', 'du=abc'), r'du')
+add('simulate-disturb-huge', (*SIM, '--disturb', 'du=1e300'), r'du')
+add('simulate-bad-scheme', (*SIM, '--scheme', 'euler'), r"invalid choice: 'euler'")
+
+# -- identify
+for value, reason in (('-3', 'positive'), ('0', 'positive'), ('nan', 'finite'), ('inf', 'finite'),
+                      ('abc', 'not a number')):
+    add(f'identify-wingbeats-{value}', ('identify', '--insect', 'hoverfly', '--wingbeats', value),
+        rf'--wingbeats: .*{reason}')
+add('identify-steps-4', ('identify', '--insect', 'hoverfly', '--steps-per-wingbeat', '4'),
+    r'--steps-per-wingbeat: .*at least 8')
+add('identify-unknown-insect', ('identify', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('identify-insect-yaml', ('identify', '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.r2_over_R',
+    t1('r2_over_R', '0.95'))
+
+# -- launch (argument checks happen before any process starts)
+LAUNCH = ('launch', '--no-estimator', '--quiet')
+for value, reason in (('0', 'at least 1'), ('-3', 'at least 1'), ('abc', 'not an integer'),
+                      ('nan', 'not an integer')):
+    add(f'launch-wingbeats-{value}', (*LAUNCH, '--wingbeats', value), rf'--wingbeats: .*{reason}',
+        how='proc' if value in ('0', '-3') else 'cli')
+add('launch-steps-4', (*LAUNCH, '--steps-per-wingbeat', '4'), r'--steps-per-wingbeat: .*at least 8')
+add('launch-segment-0', (*LAUNCH, '--segment-wingbeats', '0'), r'--segment-wingbeats: .*at least 3')
+for value, reason in (('nan', 'finite'), ('inf', 'finite'), ('0', r'\(0, 0\.05\]'),
+                      ('-0.01', r'\(0, 0\.05\]'), ('0.5', r'\(0, 0\.05\]')):
+    add(f'launch-amplitude-{value}', (*LAUNCH, '--amplitude', value), rf'--amplitude: .*{reason}')
+for value, reason in (('nan', 'finite'), ('-1', 'positive'), ('0', 'positive'), ('inf', 'finite')):
+    add(f'launch-timeout-{value}', (*LAUNCH, '--timeout', value), rf'--timeout: .*{reason}')
+add('launch-record-missing-dir', (*LAUNCH, '--record', '{tmp}/nodir/run.mcap'),
+    r'--record {tmp}/nodir/run\.mcap: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--record /proc/run\.mcap: ')
+add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
+    r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
+add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('launch-insect-yaml', (*LAUNCH, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2',
+    t1('pitch_inertia_kg_m2', '1.84e-30'))
+
+# -- demo
+add('demo-segment-0', ('demo', '--out', '{tmp}/d', '--segment-wingbeats', '0'),
+    r'--segment-wingbeats: .*at least 3', not_written=('d',))
+add('demo-steps-4', ('demo', '--out', '{tmp}/d', '--steps-per-wingbeat', '4'),
+    r'--steps-per-wingbeat: .*at least 8', not_written=('d',))
+add('demo-timeout-nan', ('demo', '--out', '{tmp}/d', '--timeout', 'nan'), r'--timeout: .*finite',
+    not_written=('d',))
+add('demo-out-is-file', ('demo', '--out', '{tmp}/old.csv'), r'--out {tmp}/old\.csv: exists and is not a directory',
+    existing=('old.csv',))
+add('demo-out-unwritable', ('demo', '--out', '/proc/demo_out'), r'--out /proc/demo_out: ')
+add('demo-insect-yaml', ('demo', '--out', '{tmp}/d', '--insect', '{yaml}'),
+    rf'{YAML_FILE}: table1\.mass_mg', t1('mass_mg', '0.0273'), not_written=('d',))
+
+# -- play (a ROS process: subprocess)
+PLAY = ('play', '--fast', '--quiet')
+for value, reason in (('nan', 'finite'), ('-1', 'positive'), ('0', 'positive'), ('inf', 'finite'),
+                      ('abc', 'not a number')):
+    add(f'play-wait-timeout-{value}', (*PLAY, '{tmp}/good_small.mcap', '--wait-timeout', value),
+        rf'--wait-timeout: .*{reason}', files=('good_small.mcap',),
+        how='proc' if value == 'nan' else 'cli')
+for value, reason in (('nan', 'finite'), ('-1', 'positive'), ('0', 'positive'), ('inf', 'finite')):
+    add(f'play-rate-{value}', ('play', '--quiet', '{tmp}/good_small.mcap', '--rate', value),
+        rf'--rate: .*{reason}', files=('good_small.mcap',))
+add('play-wait-subscribers-negative', (*PLAY, '{tmp}/good_small.mcap', '--wait-for-subscribers', '-1'),
+    r'--wait-for-subscribers: .*at least 0', files=('good_small.mcap',))
+add('play-missing-bag', (*PLAY, '{tmp}/missing.mcap'), r'{tmp}/missing\.mcap: no such file')
+add('play-renamed-field', (*PLAY, '{tmp}/renamed.mcap'),
+    r"{tmp}/renamed\.mcap: topic /insect/body_state: the bag's insect_msgs/msg/BodyState schema "
+    r'differs from the installed one', files=('renamed.mcap',), how='proc')
+add('play-broken-schema', (*PLAY, '{tmp}/broken_schema.mcap'),
+    r"{tmp}/broken_schema\.mcap: topic /insect/body_state: the bag's insect_msgs/msg/BodyState "
+    r'schema differs', files=('broken_schema.mcap',), how='proc')
+add('play-truncated-cdr', (*PLAY, '{tmp}/truncated_cdr.mcap'),
+    r'{tmp}/truncated_cdr\.mcap: message 7 on /insect/body_state does not decode as '
+    r'insect_msgs/msg/BodyState', files=('truncated_cdr.mcap',), how='proc')
+add('play-unknown-topic', (*PLAY, '{tmp}/good_small.mcap', '--topics', '/nope'),
+    r"no topic '/nope' in the bag", files=('good_small.mcap',))
+
+# -- record
+add('record-missing-dir', ('record', '{tmp}/nodir/out.mcap'),
+    r'{tmp}/nodir/out\.mcap: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('record-existing', ('record', '{tmp}/old.mcap'), r'{tmp}/old\.mcap: exists', existing=('old.mcap',))
+add('record-unwritable', ('record', '/proc/out.mcap'), r'/proc/out\.mcap: ')
+add('record-discovery-nan', ('record', '{tmp}/r.mcap', '--discovery-period', 'nan'),
+    r'--discovery-period: .*finite', not_written=('r.mcap',))
+add('record-discovery-negative', ('record', '{tmp}/r.mcap', '--discovery-period', '-1'),
+    r'--discovery-period: .*positive', not_written=('r.mcap',))
+add('record-chunk-size-0', ('record', '{tmp}/r.mcap', '--chunk-size', '0'),
+    r'--chunk-size: .*at least', not_written=('r.mcap',))
+
+# -- analyze-bag
+AB = ('analyze-bag',)
+add('analyze-bag-renamed-field', (*AB, '{tmp}/renamed.mcap', '--insect', 'hoverfly'),
+    r"{tmp}/renamed\.mcap: topic /insect/body_state: the bag's insect_msgs/msg/BodyState schema "
+    r"has no field 'u_nd'", files=('renamed.mcap',))
+add('analyze-bag-broken-schema', (*AB, '{tmp}/broken_schema.mcap', '--insect', 'hoverfly'),
+    r'{tmp}/broken_schema\.mcap: cannot parse the schema of /insect/body_state',
+    files=('broken_schema.mcap',))
+add('analyze-bag-truncated-cdr', (*AB, '{tmp}/truncated_cdr.mcap', '--insect', 'hoverfly'),
+    r'{tmp}/truncated_cdr\.mcap: message \d+ on /insect/body_state does not decode',
+    files=('truncated_cdr.mcap',))
+add('analyze-bag-nan-states', (*AB, '{tmp}/nan_states.mcap', '--out', '{tmp}/o'),
+    r'{tmp}/nan_states\.mcap: /insect/body_state: 3 body states with non-finite values '
+    r'\(first: step 1000\)', files=('nan_states.mcap',), not_written=('o',))
+add('analyze-bag-missing', (*AB, '{tmp}/missing.mcap'), r'{tmp}/missing\.mcap: no such file')
+add('analyze-bag-not-mcap', (*AB, '{yaml}'), rf'{YAML_FILE}: not an MCAP file', 'not a bag\n')
+add('analyze-bag-steps-0', (*AB, str(SAMPLE_BAG), '--steps-per-wingbeat', '0'),
+    r'--steps-per-wingbeat: .*at least 2')
+add('analyze-bag-out-is-file', (*AB, str(SAMPLE_BAG), '--out', '{tmp}/old.csv'),
+    r'--out {tmp}/old\.csv: exists and is not a directory', existing=('old.csv',))
+add('analyze-bag-out-unwritable', (*AB, str(SAMPLE_BAG), '--out', '/proc/analysis'),
+    r'--out /proc/analysis: ')
+add('analyze-bag-out-existing-json', (*AB, str(SAMPLE_BAG), '--out', '{tmp}/o2'),
+    r'--out {tmp}/o2: .*bag_analysis\.json exists \(use --force to replace it\)',
+    existing=('o2/bag_analysis.json',))
+add('analyze-bag-unknown-topic', (*AB, str(SAMPLE_BAG), '--state-topic', '/nope'),
+    r"no topic '/nope' in the bag")
+add('analyze-bag-insect-yaml', (*AB, str(SAMPLE_BAG), '--insect', '{yaml}'),
+    rf'{YAML_FILE}: table1\.flip_fraction|{YAML_FILE}: model\.flip_fraction', md('flip_fraction', '0.9'))
+
+# -- recover-bag
+add('recover-dest-missing-dir', ('recover-bag', str(SAMPLE_BAG), '{tmp}/nodir/fixed.mcap'),
+    r'{tmp}/nodir/fixed\.mcap: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('recover-dest-existing', ('recover-bag', str(SAMPLE_BAG), '{tmp}/old.mcap'),
+    r'{tmp}/old\.mcap: exists', existing=('old.mcap',))
+
+# -- bench
+add('bench-dynamics-wingbeats-nan', ('bench', 'dynamics', '--wingbeats', 'nan'), r'--wingbeats: .*finite')
+add('bench-dynamics-wingbeats-0', ('bench', 'dynamics', '--wingbeats', '0'), r'--wingbeats: .*positive')
+add('bench-dynamics-batch-0', ('bench', 'dynamics', '--batch', '0'), r'--batch: .*at least 1')
+add('bench-dynamics-insect', ('bench', 'dynamics', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('bench-analysis-repeat-0', ('bench', 'analysis', '--repeat', '0'), r'--repeat: .*at least 1')
+add('bench-bus-wingbeats-0', ('bench', 'bus', '--wingbeats', '0'), r'--wingbeats: .*at least 1')
+add('bench-bus-insect', ('bench', 'bus', '--insects', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('bench-recorder-count-0', ('bench', 'recorder', '--count', '0'), r'--count: .*at least 1')
+add('bench-unknown', ('bench', 'nosuch'), r"invalid choice: 'nosuch'")
+
+# -- node executables with bad ROS parameters (one ERROR line, non-zero exit)
+for node in ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node'):
+    add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
+        r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
+for node in ('kinematics_node', 'dynamics_node'):
+    add(f'node-{node}-steps-4', (node, '--ros-args', '-p', 'steps_per_wingbeat:=4'),
+        r'ERROR.*parameter steps_per_wingbeat: ', how='node')
+    add(f'node-{node}-load-mode', (node, '--ros-args', '-p', 'load_mode:=bogus'),
+        r"ERROR.*parameter load_mode: 'bogus'", how='node')
+add('node-dynamics-steps-text', ('dynamics_node', '--ros-args', '-p', 'steps_per_wingbeat:=abc'),
+    r'ERROR.*parameter steps_per_wingbeat: ', how='node')
+add('node-dynamics-insect-yaml', ('dynamics_node', '--ros-args', '-p', 'insect:={yaml}'),
+    rf'ERROR.*parameter insect: {YAML_FILE}: table1\.mass_mg', t1('mass_mg', '0.0273'), how='node')
+add('node-dynamics-max-steps-negative', ('dynamics_node', '--ros-args', '-p', 'max_steps:=-3'),
+    r'ERROR.*parameter max_steps: ', how='node')
+add('node-dynamics-step-timeout-nan', ('dynamics_node', '--ros-args', '-p', 'step_timeout_s:=.nan'),
+    r'ERROR.*parameter step_timeout_s: ', how='node')
+add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 'insect:=nosuchinsect'),
+    r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
+add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
+    r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
+add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
+    r"ERROR.*parameter method: 'bogus'", how='node')
+add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
+    r'ERROR.*parameter steps_per_wingbeat: ', how='node')
+
+
+# ------------------------------------------------------------------ running a case
+
+@dataclasses.dataclass
+class Outcome:
+    code: int | None             # None: did not end within the deadline
+    stdout: str
+    stderr: str
+
+
+DEADLINE_S = float(os.environ.get('BAD_INPUT_DEADLINE_S', '30'))
+NODE_ENTRY_POINTS = {
+    'kinematics_node': 'insect_sim.nodes.kinematics_node',
+    'dynamics_node': 'insect_sim.nodes.dynamics_node',
+    'aero_node': 'insect_aero.nodes.aero_node',
+    'estimator_node': 'insect_stability.nodes.estimator_node',
+}
+
+
+def _fill(text: str, tmp: Path) -> str:
+    return text.replace('{yaml}', str(tmp / 'bad.yaml')).replace('{tmp}', str(tmp))
+
+
+def _entry(case: Case):
+    """The function the console script of the case calls (``main`` of the CLI or of a node)."""
+    import importlib
+    if case.how == 'node':
+        return importlib.import_module(NODE_ENTRY_POINTS[case.argv[0]]).main
+    from insect_sim import cli
+    return cli.main
+
+
+def _preload() -> None:
+    """Import what the commands import, once, so that each forked case starts at once."""
+    import importlib
+
+    from insect_sim import cli
+    for module_path, _ in cli.SUBCOMMANDS.values():
+        importlib.import_module(module_path)
+    for module_path in NODE_ENTRY_POINTS.values():
+        importlib.import_module(module_path)
+    import rclpy  # noqa: F401
+
+
+def _forked(function, argv: list[str], tmp: Path) -> Outcome:
+    """Run ``sys.exit(function(argv))`` in a forked copy of this process, as the console script
+    would (an uncaught exception prints its traceback, exit status 1); kill it at the deadline."""
+    import signal
+    import time
+    out_path, err_path = tmp / '.stdout', tmp / '.stderr'
+    with open(out_path, 'wb') as out, open(err_path, 'wb') as err:
+        pid = os.fork()
+        if pid == 0:  # the child: never returns into pytest
+            code = 1
+            try:
+                os.dup2(out.fileno(), 1)
+                os.dup2(err.fileno(), 2)
+                sys.stdout = io.TextIOWrapper(os.fdopen(1, 'wb', closefd=False), line_buffering=True)
+                sys.stderr = io.TextIOWrapper(os.fdopen(2, 'wb', closefd=False), line_buffering=True)
+                sys.argv = [argv[0] if argv else 'insect-hover', *argv]
+                try:
+                    result = function(argv)
+                    code = result if isinstance(result, int) else (0 if result is None else 1)
+                except SystemExit as stop:
+                    code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 1)
+                except BaseException:  # noqa: BLE001 - the interpreter's own report of it
+                    traceback.print_exc()
+                    code = 1
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(code)
+    deadline = time.monotonic() + DEADLINE_S
+    code = None
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            code = os.waitstatus_to_exitcode(status)
+            break
+        time.sleep(0.01)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    return Outcome(code, out_path.read_text(errors='replace'), err_path.read_text(errors='replace'))
+
+
+def _subprocess(cmd: list[str], env: dict) -> Outcome:
+    try:
+        done = subprocess.run(cmd, env=env, cwd=REPO, capture_output=True, text=True,
+                              timeout=DEADLINE_S, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired as expired:
+        def text(b):
+            return b.decode(errors='replace') if isinstance(b, bytes) else (b or '')
+        return Outcome(None, text(expired.stdout), text(expired.stderr))
+    return Outcome(done.returncode, done.stdout, done.stderr)
+
+
+def run_case(case: Case, tmp: Path, env: dict) -> Outcome:
+    if case.yaml is not None:
+        data = case.yaml if isinstance(case.yaml, bytes) else case.yaml.encode()
+        (tmp / 'bad.yaml').write_bytes(data)
+    for name in case.files:
+        BAGS[name](tmp / name)
+    argv = [_fill(a, tmp) for a in case.argv]
+    if case.how == 'proc':     # the real console script, in its own process
+        return _subprocess([str(VENV_BIN / 'insect-hover'), *argv], env)
+    if case.how == 'executable':
+        return _subprocess([str(VENV_BIN / argv[0]), *argv[1:]], env)
+    if case.how == 'node':
+        return _forked(_entry(case), argv[1:], tmp)
+    return _forked(_entry(case), argv, tmp)
+
+
+def _prepare_existing(case: Case, tmp: Path) -> dict[Path, bytes]:
+    before = {}
+    for name in case.existing:
+        path = tmp / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b'precious contents\n')
+        before[path] = path.read_bytes()
+    return before
+
+
+def problems(case: Case, outcome: Outcome, tmp: Path, before: dict[Path, bytes]) -> list[str]:
+    """What is wrong with the outcome of a case (empty: the case passes)."""
+    found = []
+    err = outcome.stderr
+    if 'Traceback' in err:
+        found.append('traceback')
+    if outcome.code is None:
+        found.append('did not end (hang)')
+    elif case.how in ('node', 'executable'):
+        if outcome.code == 0:
+            found.append('exit status 0')
+    elif outcome.code != 2:
+        found.append(f'exit status {outcome.code}')
+    pattern = re.compile(case.message.replace('{tmp}', re.escape(str(tmp))))
+    if case.how in ('node', 'executable'):
+        lines = [line for line in err.splitlines() if 'ERROR' in line]
+    else:
+        lines = [line for line in err.splitlines() if line.strip()]
+    if len(lines) != 1:
+        found.append(f'{len(lines)} stderr lines, not one')
+    elif not pattern.search(lines[0]):
+        found.append(f'message {lines[0]!r} does not match {pattern.pattern!r}')
+    for path, data in before.items():
+        if not path.exists() or path.read_bytes() != data:
+            found.append(f'{path} changed')
+    for name in case.not_written:
+        if (tmp / name).exists():
+            found.append(f'{tmp / name} written')
+    return found
+
+
+@pytest.fixture(scope='module')
+def preloaded():
+    _preload()
+
+
+@pytest.fixture
+def bad_input_env(ros_env, preloaded) -> dict:
+    return ros_env
+
+
+@pytest.mark.parametrize('case', CASES, ids=[c.id for c in CASES])
+def test_bad_input(case: Case, tmp_path: Path, bad_input_env: dict):
+    before = _prepare_existing(case, tmp_path)
+    outcome = run_case(case, tmp_path, bad_input_env)
+    found = problems(case, outcome, tmp_path, before)
+    assert not found, (f'{case.id}: {"; ".join(found)}\n--- stderr:\n{outcome.stderr[-3000:]}'
+                       f'\n--- stdout:\n{outcome.stdout[-1000:]}')
+
+
+def test_case_ids_are_unique_and_the_table_is_large():
+    ids = [c.id for c in CASES]
+    assert len(ids) == len(set(ids))
+    assert len(ids) >= 100
+
+
+if __name__ == '__main__':
+    # Count tracebacks over the whole table: python test/test_bad_inputs.py (in the ROS env).
+    import tempfile
+    env = dict(os.environ)
+    _preload()
+    counts = {'traceback': 0, 'fail': 0, 'hang': 0}
+    for case in CASES:
+        with tempfile.TemporaryDirectory() as tmp:
+            before = _prepare_existing(case, Path(tmp))
+            outcome = run_case(case, Path(tmp), env)
+            found = problems(case, outcome, Path(tmp), before)
+        counts['traceback'] += 'traceback' in found
+        counts['hang'] += 'did not end (hang)' in found
+        counts['fail'] += bool(found)
+        print(f'{case.id}: {"ok" if not found else "; ".join(found)}', flush=True)
+    print(f'{len(CASES)} cases: {counts["fail"]} failing, {counts["traceback"]} tracebacks, '
+          f'{counts["hang"]} hangs')
