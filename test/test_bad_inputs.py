@@ -366,7 +366,7 @@ add('analyze-bag-truncated-cdr', (*AB, '{tmp}/truncated_cdr.mcap', '--insect', '
     files=('truncated_cdr.mcap',))
 add('analyze-bag-nan-states', (*AB, '{tmp}/nan_states.mcap', '--out', '{tmp}/o'),
     r'{tmp}/nan_states\.mcap: /insect/body_state: 3 body states with non-finite values '
-    r'\(first: step 1000\)', files=('nan_states.mcap',), not_written=('o',))
+    r'\(first: step 1000, message \d+\)', files=('nan_states.mcap',), not_written=('o',))
 add('analyze-bag-missing', (*AB, '{tmp}/missing.mcap'), r'{tmp}/missing\.mcap: no such file')
 add('analyze-bag-not-mcap', (*AB, '{yaml}'), rf'{YAML_FILE}: not an MCAP file', 'not a bag\n')
 add('analyze-bag-steps-0', (*AB, str(SAMPLE_BAG), '--steps-per-wingbeat', '0'),

@@ -160,7 +160,6 @@ def insect_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>") -> I
     """
     if not isinstance(data, Mapping):
         raise InsectParameterError(f"{origin}: top level must be a mapping with 'name', 'table1', 'model'")
-    _check_fields(origin, "", data, _TOP_LEVEL_FIELDS)
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise InsectParameterError(f"{origin}: 'name' must be a non-empty string")
@@ -170,6 +169,7 @@ def insect_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>") -> I
         raise InsectParameterError(f"{origin}: missing section 'table1'")
     if not isinstance(model, Mapping):
         raise InsectParameterError(f"{origin}: missing section 'model'")
+    _check_fields(origin, "", data, _TOP_LEVEL_FIELDS)
     _check_fields(origin, "table1", table1, tuple(TABLE1_RANGES))
     _check_fields(origin, "model", model, tuple(MODEL_RANGES))
 
@@ -235,13 +235,6 @@ def _check_consistency(origin: str, t1: Mapping[str, float]) -> None:
         raise InsectParameterError(f"{origin}: {error}") from None
     mass_kg = t1["mass_mg"] * 1e-6
     body_length_m = t1["body_length_over_R"] * t1["wing_length_mm"] * 1e-3
-    gyration = t1["pitch_inertia_kg_m2"] / (mass_kg * body_length_m ** 2)
-    bounds = GYRATION_RANGE
-    if not bounds.low <= gyration <= bounds.high:
-        raise InsectParameterError(
-            f"{origin}: table1.pitch_inertia_kg_m2: {t1['pitch_inertia_kg_m2']:g} gives a radius of "
-            f"gyration I/(m l_b^2) = {gyration:.3g}, outside the plausible range "
-            f"[{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
     density = mass_kg / body_length_m ** 3
     bounds = BODY_DENSITY_RANGE
     if not bounds.low <= density <= bounds.high:
@@ -249,6 +242,13 @@ def _check_consistency(origin: str, t1: Mapping[str, float]) -> None:
             f"{origin}: table1.mass_mg: {t1['mass_mg']:g} mg with a body length of "
             f"{body_length_m * 1e3:.3g} mm gives a body density m/l_b^3 = {density:.3g} kg/m^3, "
             f"outside the plausible range [{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
+    gyration = t1["pitch_inertia_kg_m2"] / (mass_kg * body_length_m ** 2)
+    bounds = GYRATION_RANGE
+    if not bounds.low <= gyration <= bounds.high:
+        raise InsectParameterError(
+            f"{origin}: table1.pitch_inertia_kg_m2: {t1['pitch_inertia_kg_m2']:g} gives a radius of "
+            f"gyration I/(m l_b^2) = {gyration:.3g}, outside the plausible range "
+            f"[{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
 
 
 def builtin_insect_path(name: str) -> Path:

@@ -27,6 +27,8 @@ nothing is written.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import math
 import sys
@@ -101,9 +103,12 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
         if info.type_name != TYPES[role]:
             raise BagError(f"{bag.path}: topic {topic} has type {info.type_name}, expected {TYPES[role]}")
         try:
-            decoders[topic] = generate_dynamic(info.type_name, info.definition)[info.type_name]
+            # the schema parser prints its own complaint to stderr; the BagError below says it
+            with contextlib.redirect_stderr(io.StringIO()):
+                decoders[topic] = generate_dynamic(info.type_name, info.definition)[info.type_name]
         except Exception as exc:  # noqa: BLE001 - any schema parse failure is a bad bag
-            raise BagError(f"{bag.path}: cannot parse the schema of {topic} ({info.type_name}): {exc}") from exc
+            reason = " ".join(str(exc).split())
+            raise BagError(f"{bag.path}: cannot parse the schema of {topic} ({info.type_name}): {reason}") from exc
         role_of[topic] = role
     cols = {k: [] for k in ("order", "stamp", "step", "wb", "phase", "x", "t", "status", "dx")}
     events, identified, derivatives = [], [], []
@@ -115,7 +120,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
             msg = decoders[message.topic](message.data)
         except Exception as exc:  # noqa: BLE001 - mcap_ros2 raises plain errors for bad bytes
             raise BagError(f"{bag.path}: message {order} on {message.topic} does not decode as "
-                           f"{TYPES[role]}: {type(exc).__name__}: {exc}") from exc
+                           f"{TYPES[role]}: {type(exc).__name__}: {' '.join(str(exc).split())}") from exc
         try:
             _collect(role, order, msg, cols, events, identified, derivatives)
         except AttributeError as exc:   # the bag's schema lacks a field read here

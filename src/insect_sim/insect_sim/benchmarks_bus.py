@@ -54,12 +54,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def bench_bus(args: argparse.Namespace) -> int:
+    from insect_aero.insects import load_insect
+    for insect in args.insects:      # every insect checked before a node starts
+        load_insect(insect)
     spw, wb = args.steps_per_wingbeat, args.wingbeats
     print(f"bus benchmark: {wb} wingbeats at {spw} steps/wingbeat; kinematics, aero and dynamics "
           "nodes in separate processes (Fast DDS, localhost)")
     print(f"{'insect':>10} {'bus steps/s':>12} {'in-process steps/s':>19} {'bus/in-process':>15} "
           f"{'real-time factor (bus)':>23}")
-    from insect_aero.insects import load_insect
     for insect in args.insects:
         bus, _wall = bus_steps_per_s(insect, spw, wb)
         local = in_process_steps_per_s(insect, spw, wb)

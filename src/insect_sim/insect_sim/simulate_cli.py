@@ -52,10 +52,10 @@ def run(args: argparse.Namespace) -> int:
         if not trim.success:
             raise ValueError(f"{args.insect}: no trim (hover equilibrium) found: {trim.message}")
         system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
-        print(f"{insect.name}: trim found; shooting for the periodic orbit", file=sys.stderr)
         orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
                                     load_mode=args.load_mode)
         y0 = apply_disturbance(system, orbit.state0, 0.0, **dist)
+        print(f"{insect.name}: trim and periodic orbit found", file=sys.stderr)
     except (InsectParameterError, DisturbanceError, ValueError) as error:
         print(f"insect-hover simulate: error: {error}", file=sys.stderr)
         return 2

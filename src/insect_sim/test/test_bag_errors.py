@@ -119,8 +119,7 @@ def test_player_unknown_topic_lists_the_topics(tmp_path):
     result = _player(good, '--topics', '/a', '/nope')
     assert result.returncode == 2
     assert "no topic '/nope' in the bag" in result.stderr
-    assert f'/a  ({TYPE}, 5 messages)' in result.stderr
-    assert f'/b  ({TYPE}, 5 messages)' in result.stderr
+    assert f'/a ({TYPE}, 5 messages); /b ({TYPE}, 5 messages)' in result.stderr
     assert 'playing' not in result.stdout
 
 

@@ -239,10 +239,10 @@ class BagReader:
         """BagError listing the bag's topics if any wanted topic is not in it."""
         unknown = [t for t in wanted if t not in self.topics]
         if unknown:
-            listing = '\n'.join(f'  {t}  ({info.type_name}, {info.message_count} messages)'
+            listing = '; '.join(f'{t} ({info.type_name}, {info.message_count} messages)'
                                 for t, info in sorted(self.topics.items()))
             raise BagError(f'{self.path}: no topic {", ".join(map(repr, unknown))} in the bag; '
-                           f'its topics are:\n{listing or "  (none)"}')
+                           f'its topics are: {listing or "(none)"}')
 
 
 class _Truncated(Exception):
