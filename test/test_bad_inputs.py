@@ -243,6 +243,17 @@ add('analyze-missing-file', ('analyze', '--insect', '{tmp}/missing.yaml'),
 add('analyze-directory', ('analyze', '--insect', '{tmp}'), r'{tmp}: is a directory')
 add('analyze-bad-option', ('analyze', '--bogus'), r'unrecognized arguments: --bogus')
 
+# -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
+HEAVY = t1('mass_mg', '150')
+TRIM = rf'{YAML_FILE}: no hovering trim for hoverfly: best residuals'
+add('trim-fails-simulate', ('simulate', '--insect', '{yaml}', '--out', '{tmp}/run.csv'), TRIM, HEAVY,
+    not_written=('run.csv',))
+add('trim-fails-identify', ('identify', '--insect', '{yaml}'), TRIM, HEAVY)
+add('trim-fails-launch', ('launch', '--insect', '{yaml}', '--record', '{tmp}/run.mcap'), TRIM, HEAVY,
+    not_written=('run.mcap',))
+add('trim-fails-node', ('dynamics_node', '--ros-args', '-p', 'insect:={yaml}'),
+    rf'ERROR.*parameter insect: no hovering trim for hoverfly', HEAVY, how='node')
+
 # -- simulate
 SIM = ('simulate', '--wingbeats', '2')
 for value, reason in (('-3', 'positive'), ('0', 'positive'), ('nan', 'finite'), ('inf', 'finite'),

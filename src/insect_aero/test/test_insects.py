@@ -42,9 +42,9 @@ def _bad_file(tmp_path, mutate):
 
 
 @pytest.mark.parametrize("mutate, fragment", [
-    (lambda d: d["table1"].pop("mass_mg"), "table1.mass_mg is missing"),
-    (lambda d: d["table1"].__setitem__("mass_mg", -1.0), "table1.mass_mg: must be positive"),
-    (lambda d: d["table1"].__setitem__("wingbeat_frequency_hz", 0), "wingbeat_frequency_hz: must be positive"),
+    (lambda d: d["table1"].pop("mass_mg"), "table1.mass_mg: missing"),
+    (lambda d: d["table1"].__setitem__("mass_mg", -1.0), "table1.mass_mg: -1 is outside the plausible range"),
+    (lambda d: d["table1"].__setitem__("wingbeat_frequency_hz", 0), "wingbeat_frequency_hz: 0 is outside the plausible range"),
     (lambda d: d["table1"].__setitem__("r2_over_R", 1.5), "r2_over_R"),
     (lambda d: d["table1"].__setitem__("stroke_amplitude_deg", "wide"), "stroke_amplitude_deg: expected a number"),
     (lambda d: d["table1"].__setitem__("pitch_inertia_kg_m2", float("nan")), "must be finite"),
@@ -66,8 +66,25 @@ def test_unknown_name_and_malformed_yaml(tmp_path):
     path.write_text("name: x\ntable1: [1, 2\n")
     with pytest.raises(InsectParameterError, match="not valid YAML"):
         load_insect(path)
-    with pytest.raises(InsectParameterError, match="cannot read"):
+    with pytest.raises(InsectParameterError, match="absent.yaml: no such file"):
         load_insect(tmp_path / "absent.yaml")
+
+
+def test_yaml_1_2_floats_are_numbers(tmp_path):
+    """``1.84e-10`` is a float in YAML 1.1 too; ``2e-10`` only in YAML 1.2 (PyYAML reads a
+    string): both load as the same number."""
+    text = builtin_insect_path("hoverfly").read_text()
+    path = tmp_path / "exp.yaml"
+    path.write_text(text.replace("pitch_inertia_kg_m2: 1.84e-10", "pitch_inertia_kg_m2: 184e-12"))
+    assert load_insect(path).pitch_inertia_kg_m2 == load_insect("hoverfly").pitch_inertia_kg_m2
+
+
+def test_every_range_has_a_source_and_holds_the_builtin_insects():
+    from insect_aero.insects import MODEL_RANGES, TABLE1_RANGES
+    for bounds in (*TABLE1_RANGES.values(), *MODEL_RANGES.values()):
+        assert bounds.low < bounds.high and bounds.source.strip()
+    for name in BUILTIN_INSECTS:
+        load_insect(name)       # every built-in insect lies inside every range
 
 
 def test_user_file_with_the_schema_loads(tmp_path):

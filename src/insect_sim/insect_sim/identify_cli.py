@@ -61,7 +61,12 @@ def insect_report(test) -> dict:
 def run(args: argparse.Namespace) -> int:
     from .rigid_body_test import rigid_body_test
     names = args.insect or list(BUILTIN_INSECTS)
-    insects = [load_insect(name) for name in names]   # every file checked before any run
+    from insect_stability.trim import TrimError, solve_trim
+    insects = [load_insect(name) for name in names]   # every file and trim checked before any run
+    for name, insect in zip(names, insects):
+        trim = solve_trim(insect)
+        if not trim.success:
+            raise TrimError(f"{name}: {trim.message}")
     reports = []
     for name, insect in zip(names, insects):
         try:

@@ -50,7 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _check(args) -> None:
     """Every check of the options, before any process starts; raises a domain error."""
     from insect_aero.insects import load_insect
-    load_insect(args.insect)
+    from insect_stability.trim import TrimError, solve_trim
+    trim = solve_trim(load_insect(args.insect))
+    if not trim.success:     # every node would fail on it
+        raise TrimError(f"{args.insect}: {trim.message}")
     if not 0 < args.amplitude <= 0.05:
         raise UsageError(f"--amplitude: must be in (0, 0.05] (the linear range), got {args.amplitude:g}")
     if args.record:

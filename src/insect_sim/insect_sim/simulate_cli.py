@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         dist = parse_disturbance(args.disturb)
         trim = solve_trim(insect)
         if not trim.success:
-            raise ValueError(f"{args.insect}: no trim (hover equilibrium) found: {trim.message}")
+            raise ValueError(f"{args.insect}: {trim.message}")
         system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
         orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
                                     load_mode=args.load_mode)

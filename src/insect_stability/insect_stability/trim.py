@@ -98,7 +98,7 @@ def solve_trim(insect: InsectParams, model: WingModel | None = None,
         message = (f"no hovering trim for {insect.name}: best residuals (C_L-C_G, C_H, C_M) = "
                    f"({res[0]:+.3g}, {res[1]:+.3g}, {res[2]:+.3g}) at alpha_d={math.degrees(x[0]):.1f} deg, "
                    f"alpha_u={math.degrees(x[1]):.1f} deg, phi_bar={math.degrees(x[2]):.1f} deg "
-                   f"(solver: {message})")
+                   f"(solver: {' '.join(str(message).split())})")
     return TrimResult(insect.name, float(x[0]), float(x[1]), float(x[2]),
                       tuple(float(r) for r in res), scales.weight_coefficient, ok, message,
                       kinematics_for(insect, float(x[0]), float(x[1]), float(x[2])))

@@ -81,9 +81,9 @@ def test_negative_mass_yaml_exits_2_naming_the_field(tmp_path):
 
 
 def test_trim_failure_is_reported_with_exit_1(tmp_path):
-    # 100 times the hoverfly's mass: C_G ~ 146, far beyond what the wings can lift.
+    # 5.5 times the hoverfly's mass (a plausible body density): beyond what its wings can lift.
     heavy = tmp_path / "heavy.yaml"
-    heavy.write_text(HOVERFLY_YAML.read_text().replace("mass_mg: 27.3", "mass_mg: 2730"))
+    heavy.write_text(HOVERFLY_YAML.read_text().replace("mass_mg: 27.3", "mass_mg: 150"))
     proc = _run("--insect", str(heavy), "--json")
     assert proc.returncode == 1, proc.stderr
     r = json.loads(proc.stdout)["insects"]["hoverfly"]
