@@ -616,6 +616,34 @@ def test_case_ids_are_unique_and_the_table_is_large():
     assert len(ids) >= 100
 
 
+def test_force_replaces_an_existing_output(tmp_path, preloaded):
+    """The neighbour of 'simulate-out-existing': with --force the file is replaced."""
+    old = tmp_path / 'old.csv'
+    old.write_text('precious contents\n')
+    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '1', '--out', str(old), '--force'], tmp_path)
+    assert outcome.code == 0, outcome.stderr
+    assert old.read_text().startswith('step,t_s,')
+
+
+def test_simulate_without_disturbance_reports_no_relative_difference(tmp_path, preloaded):
+    """No disturbance: the linear response is zero, so a relative difference is undefined; the
+    summary says n/a (JSON: null) instead of dividing by a tiny floor."""
+    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2'], tmp_path)
+    assert outcome.code == 0, outcome.stderr
+    assert 'max relative difference n/a' in outcome.stdout, outcome.stdout
+    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2', '--json'], tmp_path)
+    import json
+    summary = json.loads(outcome.stdout)
+    assert summary['vs_linear_derivatives']['max_rel_error_linear_range'] is None
+    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2', '--disturb', 'du=0.001'], tmp_path)
+    assert 'n/a' not in outcome.stdout and 'max relative difference' in outcome.stdout
+
+
+def _in_cli(argv):
+    from insect_sim import cli
+    return cli.main(argv)
+
+
 if __name__ == '__main__':
     # Count tracebacks over the whole table: python test/test_bad_inputs.py (in the ROS env).
     import tempfile

@@ -8,8 +8,12 @@ A parameter file (YAML) has two sections:
 
 :func:`load_insect` accepts a built-in name (``hoverfly``, ``dronefly``, ``cranefly``,
 ``hawkmoth``, ``bumblebee``) or a path, validates every field once and returns a frozen
-:class:`InsectParams` in SI units. A bad file raises :class:`InsectParameterError` naming the
-field and the reason.
+:class:`InsectParams` in SI units. A bad file raises :class:`InsectParameterError`, one line
+``<file>: <section>.<field>: <reason>``: not UTF-8, not YAML, a duplicate or unknown key, a value
+that is not a finite number (booleans and integers too large for a float included), a value
+outside its plausible range (:data:`TABLE1_RANGES`, :data:`MODEL_RANGES`, each with its source
+or marked ASSUMPTION; docs/physics.md) or fields that do not fit together (no Ellington
+planform, body density, pitch radius of gyration). Floats are read as in YAML 1.2 (``2e-10``).
 """
 
 from __future__ import annotations
