@@ -411,6 +411,11 @@ add('bench-bus-insect', ('bench', 'bus', '--insects', 'nosuchinsect'), r"unknown
 add('bench-recorder-count-0', ('bench', 'recorder', '--count', '0'), r'--count: .*at least 1')
 add('bench-unknown', ('bench', 'nosuch'), r"invalid choice: 'nosuch'")
 
+# -- smoke
+add('smoke-count-0', ('smoke', '--count', '0'), r'--count: .*at least 1')
+add('smoke-timeout-nan', ('smoke', '--timeout', 'nan'), r'--timeout: .*finite')
+add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*positive')
+
 # -- node executables with bad ROS parameters (one ERROR line, non-zero exit)
 for node in ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node'):
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),

@@ -82,8 +82,11 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
 
     Raises :class:`insect_sim.recording.bag_io.BagError` for a bad file, a missing required
     topic (the message lists the bag's topics) or a topic of the wrong type."""
+    import struct
+
     import numpy as np
     from mcap_ros2._dynamic import generate_dynamic
+    from mcap_ros2._vendor.rosidl_adapter.parser import InvalidSpecification
 
     from insect_stability.bag_analysis import BagStreams, StateStream
 
@@ -106,7 +109,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
             # the schema parser prints its own complaint to stderr; the BagError below says it
             with contextlib.redirect_stderr(io.StringIO()):
                 decoders[topic] = generate_dynamic(info.type_name, info.definition)[info.type_name]
-        except Exception as exc:  # noqa: BLE001 - any schema parse failure is a bad bag
+        except (InvalidSpecification, ValueError, KeyError) as exc:   # the rosidl parser's errors
             reason = " ".join(str(exc).split())
             raise BagError(f"{bag.path}: cannot parse the schema of {topic} ({info.type_name}): {reason}") from exc
         role_of[topic] = role
@@ -118,7 +121,7 @@ def read_streams(path, state_topic=STATE_TOPIC, events_topic=EVENTS_TOPIC, ident
             continue
         try:
             msg = decoders[message.topic](message.data)
-        except Exception as exc:  # noqa: BLE001 - mcap_ros2 raises plain errors for bad bytes
+        except (struct.error, ValueError, IndexError) as exc:   # bytes that do not fit the schema
             raise BagError(f"{bag.path}: message {order} on {message.topic} does not decode as "
                            f"{TYPES[role]}: {type(exc).__name__}: {' '.join(str(exc).split())}") from exc
         try:

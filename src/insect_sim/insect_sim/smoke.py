@@ -15,14 +15,16 @@ import subprocess
 import sys
 import time
 
+from .arguments import int_range, positive_float
+
 PING = '/insect_hover/smoke/ping'
 PONG = '/insect_hover/smoke/pong'
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--count', type=int, default=200,
+    parser.add_argument('--count', type=int_range(1), default=200,
                         help='number of messages to exchange (default: %(default)s)')
-    parser.add_argument('--timeout', type=float, default=30.0,
+    parser.add_argument('--timeout', type=positive_float, default=30.0,
                         help='seconds allowed for discovery and for each echo '
                              '(default: %(default)s)')
     parser.add_argument('--json', action='store_true',
