@@ -30,6 +30,7 @@ VENV_BIN = Path(sys.executable).parent
 HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
 HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
 SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
+NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node')
 
 
 # ------------------------------------------------------------------ insect files
@@ -230,6 +231,13 @@ add('yaml-empty', ANALYZE, rf'{YAML_FILE}: top level must be a mapping', '')
 add('yaml-a-list', ANALYZE, rf'{YAML_FILE}: top level must be a mapping', '- 1\n- 2\n')
 add('yaml-no-name', ANALYZE, rf"{YAML_FILE}: 'name' must be a non-empty string",
     HOVERFLY_TEXT.replace('name: hoverfly\n', ''))
+add('yaml-name-bool', ANALYZE, rf"{YAML_FILE}: 'name' must be a non-empty string",
+    HOVERFLY_TEXT.replace('name: hoverfly\n', 'name: yes\n'))
+add('yaml-source-bool', ANALYZE, rf"{YAML_FILE}: model\.gravity_m_s2: .*source",
+    HOVERFLY_TEXT.replace('    source: "standard gravity; as above"\n', '    source: true\n'))
+# 2e-13 (no dot) is a number as in YAML 1.2, so the reason is the range, not "not a number"
+add('yaml-2e-13-is-a-number', ANALYZE, rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2: 2e-13 gives a radius',
+    t1('pitch_inertia_kg_m2', '2e-13'))
 add('yaml-no-table1', ANALYZE, rf"{YAML_FILE}: missing section 'table1'",
     HOVERFLY_TEXT.replace('table1:', 'tableone:'))
 add('yaml-pitch-inertia-implausible-gyration', ANALYZE,
@@ -417,7 +425,7 @@ add('smoke-timeout-nan', ('smoke', '--timeout', 'nan'), r'--timeout: .*finite')
 add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*positive')
 
 # -- node executables with bad ROS parameters (one ERROR line, non-zero exit)
-for node in ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node'):
+for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
 for node in ('kinematics_node', 'dynamics_node'):
@@ -453,12 +461,12 @@ class Outcome:
 
 
 DEADLINE_S = float(os.environ.get('BAD_INPUT_DEADLINE_S', '30'))
-NODE_ENTRY_POINTS = {
-    'kinematics_node': 'insect_sim.nodes.kinematics_node',
-    'dynamics_node': 'insect_sim.nodes.dynamics_node',
-    'aero_node': 'insect_aero.nodes.aero_node',
-    'estimator_node': 'insect_stability.nodes.estimator_node',
-}
+def _console_script(name: str):
+    """The function the installed executable ``name`` calls (its console_scripts entry point)."""
+    import importlib.metadata
+    found = [ep for ep in importlib.metadata.entry_points(group='console_scripts') if ep.name == name]
+    assert len(found) == 1, f'no single console script {name!r} installed'
+    return found[0].load()
 
 
 def _fill(text: str, tmp: Path) -> str:
@@ -467,11 +475,7 @@ def _fill(text: str, tmp: Path) -> str:
 
 def _entry(case: Case):
     """The function the console script of the case calls (``main`` of the CLI or of a node)."""
-    import importlib
-    if case.how == 'node':
-        return importlib.import_module(NODE_ENTRY_POINTS[case.argv[0]]).main
-    from insect_sim import cli
-    return cli.main
+    return _console_script(case.argv[0] if case.how == 'node' else 'insect-hover')
 
 
 def _preload() -> None:
@@ -481,8 +485,8 @@ def _preload() -> None:
     from insect_sim import cli
     for module_path, _ in cli.SUBCOMMANDS.values():
         importlib.import_module(module_path)
-    for module_path in NODE_ENTRY_POINTS.values():
-        importlib.import_module(module_path)
+    for name in NODES:
+        _console_script(name)
     import rclpy  # noqa: F401
 
 
