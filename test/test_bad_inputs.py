@@ -173,6 +173,7 @@ class Case:
     existing: tuple[str, ...] = ()           # files created before the run; must stay unchanged
     not_written: tuple[str, ...] = ()        # paths that must not exist afterwards
     how: str = 'cli'             # cli: main() in-process; proc: subprocess; node: executable
+    tolerated: str | None = None  # regex of one more stderr line that is not ours (rcl's own)
 
 
 CASES: list[Case] = []
@@ -445,6 +446,14 @@ add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 
     r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
 add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
+add('node-dynamics-script-not-json', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=nojson'),
+    r'ERROR.*parameter disturbance_script: disturbance_script is not valid JSON', how='node')
+add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=[{'),
+    r"dynamics_node: error: --ros-args: .*Couldn't parse parameter override rule", how='node',
+    tolerated=r'\[rcl\]: Failed to parse global arguments')
+add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
+                                       """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
+    r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
@@ -490,7 +499,7 @@ def _preload() -> None:
     import rclpy  # noqa: F401
 
 
-def _forked(function, argv: list[str], tmp: Path) -> Outcome:
+def _forked(function, argv: list[str], tmp: Path, prog: str = 'insect-hover') -> Outcome:
     """Run ``sys.exit(function(argv))`` in a forked copy of this process, as the console script
     would (an uncaught exception prints its traceback, exit status 1); kill it at the deadline."""
     import signal
@@ -505,7 +514,7 @@ def _forked(function, argv: list[str], tmp: Path) -> Outcome:
                 os.dup2(err.fileno(), 2)
                 sys.stdout = io.TextIOWrapper(os.fdopen(1, 'wb', closefd=False), line_buffering=True)
                 sys.stderr = io.TextIOWrapper(os.fdopen(2, 'wb', closefd=False), line_buffering=True)
-                sys.argv = [argv[0] if argv else 'insect-hover', *argv]
+                sys.argv = [str(VENV_BIN / prog), *argv]
                 try:
                     result = function(argv)
                     code = result if isinstance(result, int) else (0 if result is None else 1)
@@ -555,7 +564,7 @@ def run_case(case: Case, tmp: Path, env: dict) -> Outcome:
     if case.how == 'executable':
         return _subprocess([str(VENV_BIN / argv[0]), *argv[1:]], env)
     if case.how == 'node':
-        return _forked(_entry(case), argv[1:], tmp)
+        return _forked(_entry(case), argv[1:], tmp, prog=argv[0])
     return _forked(_entry(case), argv, tmp)
 
 
@@ -583,10 +592,12 @@ def problems(case: Case, outcome: Outcome, tmp: Path, before: dict[Path, bytes])
     elif outcome.code != 2:
         found.append(f'exit status {outcome.code}')
     pattern = re.compile(case.message.replace('{tmp}', re.escape(str(tmp))))
-    if case.how in ('node', 'executable'):
-        lines = [line for line in err.splitlines() if 'ERROR' in line]
+    if case.how in ('node', 'executable'):   # a node also logs INFO lines; count the errors
+        lines = [line for line in err.splitlines() if 'ERROR' in line or 'error' in line]
     else:
         lines = [line for line in err.splitlines() if line.strip()]
+    if case.tolerated:
+        lines = [line for line in lines if not re.search(case.tolerated, line)]
     if len(lines) != 1:
         found.append(f'{len(lines)} stderr lines, not one')
     elif not pattern.search(lines[0]):

@@ -126,9 +126,18 @@ def run_nodes(make_nodes, args=None, done=None) -> int:
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+
     stop = StopFlag().install()
     code = 0
-    with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
+    try:
+        ros = rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except rclpy_implementation.RCLError as error:
+        # --ros-args that rcl cannot parse (rcl has logged "Failed to parse global arguments")
+        reason = " ".join(str(error).split(", at ")[0].split())
+        print(f"{Path(sys.argv[0]).stem or 'node'}: error: --ros-args: {reason}", file=sys.stderr)
+        return 2
+    with ros:
         try:
             nodes = list(make_nodes())
         except (ParameterError, ParameterException) as error:

@@ -34,7 +34,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
+from insect_aero.nodes.graph import (LOCKSTEP_QOS, parameter_value, run_nodes, SERVICE_INJECT, SERVICE_RESET,
                                      TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_KINEMATICS,
                                      TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH)
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
@@ -127,9 +127,10 @@ class DynamicsNode(Node):
         self._y = np.array(self._orbit.samples[0], dtype=float)
         self._pending: dict[int, list[tuple[int, DisturbanceRequest]]] = {}
         self._next_event_id = 1
-        for step, names, values, desc in parse_script(script):
-            req = parse_request(names, values, self._limits, s.system, step * s.system.dt_s, desc)
-            self._schedule(step, req)
+        with parameter_value("disturbance_script"):    # a bad script: one ERROR line, exit 2
+            for step, names, values, desc in parse_script(script):
+                req = parse_request(names, values, self._limits, s.system, step * s.system.dt_s, desc)
+                self._schedule(step, req)
 
         self._pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, LOCKSTEP_QOS)
         self._pub_state = self.create_publisher(BodyState, TOPIC_STATE, LOCKSTEP_QOS)
