@@ -469,7 +469,8 @@ class Outcome:
     stderr: str
 
 
-DEADLINE_S = float(os.environ.get('BAD_INPUT_DEADLINE_S', '30'))
+# a guard against hangs only (a bad input is refused at once); generous for a loaded machine
+DEADLINE_S = float(os.environ.get('BAD_INPUT_DEADLINE_S', '120'))
 def _console_script(name: str):
     """The function the installed executable ``name`` calls (its console_scripts entry point)."""
     import importlib.metadata
