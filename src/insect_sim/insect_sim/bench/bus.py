@@ -9,10 +9,12 @@ node in this process (so node start-up, trim and periodic-orbit solving are not 
 from __future__ import annotations
 
 import argparse
+
 import sys
 import time
 
 from insect_sim.bench.clock_watch import ClockWatch, with_extra_clock_subscriber
+from insect_sim.cli.arguments import STEPS_PER_WINGBEAT, int_range
 
 
 def bus_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> tuple[float, float]:
@@ -47,17 +49,19 @@ def in_process_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insects", nargs="+", default=["hoverfly", "hawkmoth"])
-    parser.add_argument("--steps-per-wingbeat", type=int, default=64)
-    parser.add_argument("--wingbeats", type=int, default=40)
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64)
+    parser.add_argument("--wingbeats", type=int_range(1), default=40)
 
 
 def bench_bus(args: argparse.Namespace) -> int:
+    from insect_aero.insects import load_insect
+    for insect in args.insects:      # every insect checked before a node starts
+        load_insect(insect)
     spw, wb = args.steps_per_wingbeat, args.wingbeats
     print(f"bus benchmark: {wb} wingbeats at {spw} steps/wingbeat; kinematics, aero and dynamics "
           "nodes in separate processes (Fast DDS, localhost)")
     print(f"{'insect':>10} {'bus steps/s':>12} {'in-process steps/s':>19} {'bus/in-process':>15} "
           f"{'real-time factor (bus)':>23}")
-    from insect_aero.insects import load_insect
     for insect in args.insects:
         bus, _wall = bus_steps_per_s(insect, spw, wb)
         local = in_process_steps_per_s(insect, spw, wb)

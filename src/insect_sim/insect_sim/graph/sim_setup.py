@@ -8,7 +8,8 @@ from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
 from insect_aero.insects import InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales
-from insect_stability.trim import TrimResult, solve_trim
+from insect_sim.graph.process import ParameterError, parameter_value
+from insect_stability.trim import TrimError, TrimResult, solve_trim
 
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, HELD_STRATEGIES
@@ -28,10 +29,13 @@ class SimulationSetup:
 
 
 def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
+    """The setup of the simulation nodes; a bad value raises ParameterError naming it."""
     if load_mode not in HELD_STRATEGIES:
-        raise ValueError(f"load_mode must be one of {HELD_STRATEGIES}, got {load_mode!r}")
-    insect = load_insect(insect_name)
-    trim = solve_trim(insect).require()
+        raise ParameterError(f"parameter load_mode: {load_mode!r} is not one of {', '.join(HELD_STRATEGIES)}")
+    with parameter_value("insect"):
+        insect = load_insect(insect_name)
+    with parameter_value("insect", TrimError):
+        trim = solve_trim(insect).require()
     return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
 
 

@@ -24,7 +24,7 @@ from insect_aero.nondim import reference_scales
 from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
-from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
 from insect_sim.graph.sim_setup import declare_insect
 
 
@@ -56,7 +56,8 @@ class AeroNode(Node):
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
                 read_only=True)).value
-        self._insect = load_insect(insect_name)
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._model = wing_model(self._insect)
         self._scales = reference_scales(self._insect)
         self._pending_kin: dict[int, WingKinematics] = {}

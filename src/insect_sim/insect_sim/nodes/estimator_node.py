@@ -22,7 +22,7 @@ from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
-from insect_sim.graph.process import run_nodes
+from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
@@ -31,7 +31,7 @@ from insect_stability.derivatives import compute_derivatives
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
 from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
                                              METHODS, OnlineEstimator)
-from insect_stability.trim import solve_trim
+from insect_stability.trim import TrimError, solve_trim
 
 
 def eigenmode_msgs(analysis: EigenAnalysis) -> list[Eigenmode]:
@@ -75,9 +75,13 @@ class EstimatorNode(Node):
         min_events = self.declare_parameter("min_events", DEFAULT_MIN_EVENTS, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
-        self._insect = load_insect(insect_name)
+        if method not in METHODS:
+            raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._scales = reference_scales(self._insect)
-        trim = solve_trim(self._insect).require()
+        with parameter_value("insect", TrimError):
+            trim = solve_trim(self._insect).require()
         derivatives = compute_derivatives(self._insect, trim).derivatives
         self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
                                                    source="derivatives")
