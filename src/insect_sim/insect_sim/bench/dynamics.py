@@ -30,7 +30,7 @@ def node_function_loop(system, y0, steps: int, strategy: str = "midpoint") -> np
     """The per-step arithmetic of the node graph in one process: wing_angles (kinematics node)
     -> aero_sample (aero node) -> advance (dynamics node); returns the final state."""
     from insect_aero.kinematics import wing_angles
-    from .stepper import advance, aero_sample, kinematics_time_s
+    from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
     y = np.asarray(y0, dtype=float)
     dt = system.dt_s
     for k in range(steps):
