@@ -105,3 +105,49 @@ def test_imports_are_read_at_every_depth_and_relative_ones_resolved(tmp_path, so
     path = tmp_path / 'probe.py'
     path.write_text(source)
     assert imported_modules(path, 'insect_sim.nodes.probe') == expected
+
+
+def _resolves(name: str) -> bool:
+    """``name`` is a module of the three packages, or a name defined in one (read, not run)."""
+    if name in MODULES:
+        return True
+    parent, _, attr = name.rpartition('.')
+    if parent not in MODULES:
+        return False
+    tree = ast.parse(MODULES[parent].read_text())
+    defined = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            defined.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for target in targets:
+                defined.update(n.id for n in ast.walk(target) if isinstance(n, ast.Name))
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            defined.update((a.asname or a.name).split('.')[0] for a in node.names)
+    return attr in defined or '__getattr__' in defined
+
+
+@pytest.mark.parametrize('module', sorted(MODULES))
+def test_every_import_of_our_packages_resolves(module):
+    # a function-level import of a moved module fails only when the function runs: catch it here
+    path = MODULES[module]
+    is_package = path.name == '__init__.py'
+    package = module if is_package else module.rpartition('.')[0]
+    missing = []
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split('.')
+                base = base[:len(base) - (node.level - 1)]
+                target = '.'.join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ''
+            if target.split('.')[0] not in ('insect_aero', 'insect_stability', 'insect_sim'):
+                continue
+            missing += [f'{target}.{a.name}' for a in node.names if not _resolves(f'{target}.{a.name}')]
+        elif isinstance(node, ast.Import):
+            missing += [a.name for a in node.names
+                        if a.name.split('.')[0] in ('insect_aero', 'insect_stability', 'insect_sim')
+                        and a.name not in MODULES]
+    assert not missing, f'{path}: imports that name no module or definition: {missing}'
