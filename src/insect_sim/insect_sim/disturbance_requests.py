@@ -1,6 +1,7 @@
 """Validation of disturbance requests (the injection service and scripted disturbances).
 
-A request is a list of (name, value) pairs. Known names:
+A request is a list of (name, value) pairs. Known names (:data:`REQUEST_FIELDS`, the one list:
+the .srv comment, docs/interfaces.md and the error messages are checked against it):
 
 =================== ======= ==========================================================
 name                unit    meaning
@@ -21,6 +22,14 @@ causes, computed exactly with :func:`insect_sim.disturbances.apply_disturbance` 
 through the body + wing mass matrix), must stay inside the linear range set by
 :class:`DisturbanceLimits`. A rejected request raises :class:`DisturbanceRejected` whose message
 says why; nothing is changed.
+
+The limits hold in total, not only per request (:func:`check_schedule`): the changes due at one
+step add up, and the deviation from the orbit they lead to - the deviation when the request
+arrives plus every change pending up to that step (a reset puts it back to zero) - must stay
+inside the same limits, at the request's step and at every later pending step. The growth of the
+deviation between now and the step is not known in advance and is not counted. ``at_step`` is
+bounded (:func:`check_at_step`): not in the past, not after ``max_steps`` of a bounded run, and
+at most :data:`SCHEDULE_HORIZON_STEPS` ahead; at most :data:`MAX_PENDING` requests wait at once.
 """
 
 from __future__ import annotations
@@ -32,7 +41,14 @@ import numpy as np
 from .disturbances import DISTURBANCE_NAMES, DisturbanceError, apply_disturbance, check_disturbance
 from .dynamics import BodyWingSystem
 
-KNOWN_FIELDS = DISTURBANCE_NAMES + ("reset_to_trim",)
+#: every name a request may carry, in the documented order
+REQUEST_FIELDS = DISTURBANCE_NAMES + ("reset_to_trim",)
+KNOWN_FIELDS = REQUEST_FIELDS
+#: how far ahead of the next step a disturbance may be scheduled in a run without max_steps
+#: (1e6 steps: 15,625 wingbeats at 64 steps per wingbeat, minutes of wall time on the bus)
+SCHEDULE_HORIZON_STEPS = 1_000_000
+#: requests that may wait at once (each is a few hundred bytes; the bound keeps memory bounded)
+MAX_PENDING = 10_000
 
 
 class DisturbanceRejected(ValueError):
@@ -59,6 +75,8 @@ class DisturbanceRequest:
     impulse_m_n_m_s: float = 0.0
     reset_to_trim: bool = False
     description: str = ""
+    #: the change of (du+, dw+, dq+, dtheta) it causes (impulses through the mass matrix)
+    change_nd: tuple = (0.0, 0.0, 0.0, 0.0)
 
 
 def parse_request(names, values, limits: DisturbanceLimits, system: BodyWingSystem, t_s: float,
@@ -73,27 +91,76 @@ def parse_request(names, values, limits: DisturbanceLimits, system: BodyWingSyst
         raise DisturbanceRejected(f"empty request: give at least one of {', '.join(KNOWN_FIELDS)}")
     if len(set(names)) != len(names):
         raise DisturbanceRejected(f"a field is given twice in {names}")
+    unknown = [n for n in names if n not in REQUEST_FIELDS]
+    if unknown:
+        raise DisturbanceRejected(f"unknown name {unknown[0]!r}; accepted: {', '.join(REQUEST_FIELDS)}")
     fields = dict(zip(names, values))
     reset = fields.pop("reset_to_trim", 0.0)
     try:
         reset = float(reset)
         checked = check_disturbance(system, fields)
-    except (DisturbanceError, TypeError, ValueError) as exc:
+    except DisturbanceError as exc:
         raise DisturbanceRejected(str(exc)) from None
+    except (TypeError, ValueError) as exc:
+        raise DisturbanceRejected(f"reset_to_trim must be 0 or 1: {exc}") from None
     if reset not in (0.0, 1.0):
         raise DisturbanceRejected(f"reset_to_trim must be 0 or 1, got {reset!r}")
     change = apply_disturbance(system, np.zeros(6), t_s, **checked)
     sc = system.scales
-    du, dw, dq = abs(change[0]) / sc.velocity_m_s, abs(change[1]) / sc.velocity_m_s, abs(change[2]) * sc.time_s
-    for label, size, limit in (("velocity change |du|", du, limits.velocity_nd),
-                               ("velocity change |dw|", dw, limits.velocity_nd),
-                               ("pitch-rate change |dq|", dq, limits.rate_nd),
-                               ("pitch change |dtheta|", abs(change[3]), limits.pitch_rad)):
+    change_nd = (change[0] / sc.velocity_m_s, change[1] / sc.velocity_m_s, change[2] * sc.time_s, change[3])
+    _check_limits(np.asarray(change_nd), limits, "")
+    return DisturbanceRequest(**checked, reset_to_trim=bool(reset), description=description,
+                              change_nd=tuple(float(v) for v in change_nd))
+
+
+_LABELS = ("velocity change |du|", "velocity change |dw|", "pitch-rate change |dq|", "pitch change |dtheta|")
+_LIMIT_PARAMETERS = "(parameters max_velocity_disturbance_nd, max_rate_disturbance_nd, max_pitch_disturbance_rad)"
+
+
+def _bounds(limits: DisturbanceLimits) -> np.ndarray:
+    return np.array([limits.velocity_nd, limits.velocity_nd, limits.rate_nd, limits.pitch_rad])
+
+
+def _check_limits(change_nd: np.ndarray, limits: DisturbanceLimits, context: str) -> None:
+    for label, size, limit in zip(_LABELS, np.abs(change_nd), _bounds(limits)):
         if size > limit:
-            raise DisturbanceRejected(f"{label} = {size:.3g} exceeds the linear-range limit {limit:g} "
-                                      "(parameters max_velocity_disturbance_nd, max_rate_disturbance_nd, "
-                                      "max_pitch_disturbance_rad)")
-    return DisturbanceRequest(**checked, reset_to_trim=bool(reset), description=description)
+            raise DisturbanceRejected(f"{label} = {size:.3g}{context} exceeds the linear-range limit {limit:g} "
+                                      + _LIMIT_PARAMETERS)
+
+
+def check_at_step(at_step: int, next_step: int, max_steps: int) -> None:
+    """Raise :class:`DisturbanceRejected` unless ``next_step <= at_step`` and the step is inside the
+    run (``max_steps`` > 0) or within :data:`SCHEDULE_HORIZON_STEPS` of the next step."""
+    if at_step < next_step:
+        raise DisturbanceRejected(f"at_step {at_step} is not in the future (the next step is {next_step})")
+    if max_steps and at_step > max_steps:
+        raise DisturbanceRejected(f"at_step {at_step} is after the end of the run (max_steps {max_steps})")
+    if at_step > next_step + SCHEDULE_HORIZON_STEPS:
+        raise DisturbanceRejected(f"at_step {at_step} is more than {SCHEDULE_HORIZON_STEPS} steps ahead of the "
+                                  f"next step {next_step}")
+
+
+def check_schedule(schedule: dict, at_step: int, request: DisturbanceRequest, deviation_nd,
+                   limits: DisturbanceLimits) -> None:
+    """Raise :class:`DisturbanceRejected` if ``request`` added at ``at_step`` to ``schedule``
+    ({step: [DisturbanceRequest, ...]} of the pending requests, in the order they apply) would
+    carry the sum of the changes due at a step, or the deviation from the orbit they lead to
+    (from ``deviation_nd`` now), beyond ``limits``."""
+    if sum(len(v) for v in schedule.values()) >= MAX_PENDING:
+        raise DisturbanceRejected(f"{MAX_PENDING} requests are already pending")
+    deviation = np.array(deviation_nd, dtype=float).reshape(4)
+    for step in sorted(set(schedule) | {at_step}):
+        due = list(schedule.get(step, ())) + ([request] if step == at_step else [])
+        resets = [i for i, r in enumerate(due) if r.reset_to_trim]
+        # a reset puts the state back on the orbit: what counts is what follows the last one
+        after = due[resets[-1]:] if resets else due
+        step_sum = np.sum([r.change_nd for r in after], axis=0)
+        deviation = (np.zeros(4) if resets else deviation) + step_sum
+        if step < at_step:
+            continue
+        _check_limits(step_sum, limits, f" (sum of the {len(after)} requests due at step {step})")
+        _check_limits(deviation, limits, f" (deviation from the orbit at step {step}: the deviation now "
+                                         "plus the changes pending up to that step)")
 
 
 def apply_request(system: BodyWingSystem, state, t_s: float, request: DisturbanceRequest,

@@ -1,10 +1,17 @@
-"""Process supervisor for the hover node graph (no ROS import: it starts, watches and stops
-node processes).
+"""Process supervisor for the hover node graph (it starts, watches and stops node processes;
+rclpy only in the step heartbeat, imported when it starts).
 
 Each node runs in its own process (``python -m <module> --ros-args ...``). The launcher forwards
 SIGINT/SIGTERM to every child, stops the others when one dies unexpectedly (and says which, with
 its exit code and last output lines), and ends the run when the dynamics node finishes (it owns
-the simulated time and exits after ``max_steps``).
+the simulated time and exits after ``max_steps``). Faults leave nothing behind and nothing silent:
+
+- every child gets ``PR_SET_PDEATHSIG`` = SIGTERM: if the launcher dies (even by SIGKILL) the
+  kernel stops its nodes, and the recorder finalises its file on that SIGTERM;
+- the heartbeat (:class:`StepHeartbeat`, a best-effort ``/clock`` reader that never slows the
+  lock-step) reports a run in which no step came for ``stall_timeout_s`` (e.g. the dynamics
+  node SIGSTOPped), names the process and its state, and stops the graph (exit 3);
+- a diverged run (the dynamics node's exit code 5) ends the launch with exit code 5.
 """
 
 from __future__ import annotations
@@ -18,6 +25,14 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+
+EXIT_NODE_DIED = 1
+EXIT_STALLED = 3
+EXIT_DIVERGED = 5
+#: the launcher's own recorder, named so that the dynamics node waits for it and not for
+#: another recorder on the domain (insect-hover record is "insect_hover_recorder")
+RECORDER_NODE_NAME = "hover_graph_recorder"
+PR_SET_PDEATHSIG = 1
 
 
 @dataclass(frozen=True)
@@ -34,11 +49,82 @@ def ros_param(name: str, value) -> tuple[str, str]:
     """``-p name:=value`` with the value quoted as YAML so strings stay strings."""
     if isinstance(value, bool):
         text = "true" if value else "false"
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join("'" + str(v).replace("'", "''") + "'" for v in value) + "]"
     elif isinstance(value, (int, float)):
         text = repr(value)
     else:
         text = "'" + str(value).replace("'", "''") + "'"
     return ("-p", f"{name}:={text}")
+
+
+def _die_with_parent(parent_pid: int):
+    """A ``preexec_fn``: SIGTERM this child when the launcher thread that started it exits."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+
+    def preexec() -> None:
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        if os.getppid() != parent_pid:      # the launcher died before prctl took effect
+            os._exit(1)
+    return preexec
+
+
+def process_state(pid: int) -> str:
+    """The state letter of /proc/PID/stat with its meaning (e.g. "T (stopped)")."""
+    names = {"R": "running", "S": "sleeping", "D": "disk sleep", "T": "stopped", "t": "tracing stop",
+             "Z": "zombie"}
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            letter = f.read().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return "unknown"
+    return f"{letter} ({names.get(letter, 'other')})"
+
+
+class StepHeartbeat:
+    """Monotonic time of the last ``/clock`` message, from a best-effort keep-last-1 reader in a
+    thread of its own (a best-effort reader does not hold back the reliable lock-step writer)."""
+
+    def __init__(self, env: dict):
+        self.env = env
+        self.last_step_monotonic: float | None = None
+        self.steps = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+
+    def start(self) -> "StepHeartbeat":
+        self._thread.start()
+        return self
+
+    def _on_clock(self, _msg) -> None:
+        self.last_step_monotonic = time.monotonic()
+        self.steps += 1
+
+    def _spin(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.signals import SignalHandlerOptions
+        from rosgraph_msgs.msg import Clock
+        context = rclpy.Context()
+        domain = int(self.env.get("ROS_DOMAIN_ID", os.environ.get("ROS_DOMAIN_ID", "0")) or 0)
+        rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            node = rclpy.create_node("launcher_heartbeat", context=context)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+            node.create_subscription(Clock, "/clock", self._on_clock, qos)
+            executor = EventsExecutor(context=context)
+            executor.add_node(node)
+            while not self._stop.is_set():
+                executor.spin_once(timeout_sec=0.1)
+            node.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=context)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
 
 
 def node_command(module: str, params: dict, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
@@ -67,7 +153,15 @@ class Launcher:
     """Start the nodes, supervise them, stop them cleanly."""
 
     def __init__(self, specs: list[NodeSpec], env: dict | None = None, echo=None,
-                 stop_timeout_s: float = 10.0):
+                 stop_timeout_s: float = 10.0, stall_timeout_s: float | None = 30.0,
+                 startup_stall_s: float = 180.0):
+        """``stall_timeout_s``: no /clock for this long (after the first; ``startup_stall_s``
+        before it) from a running node that ends the run is reported and stops the graph
+        (None: no heartbeat). It is longer than the dynamics node's own step timeout, so a
+        stalled aero or kinematics node is reported by the dynamics node first."""
+        self.stall_timeout_s = stall_timeout_s
+        self.startup_stall_s = startup_stall_s
+        self.heartbeat: StepHeartbeat | None = None
         self.specs = list(specs)
         self.env = dict(os.environ if env is None else env)
         self.env.setdefault("PYTHONUNBUFFERED", "1")
@@ -89,7 +183,9 @@ class Launcher:
     def start(self) -> None:
         for spec in self.specs:
             proc = subprocess.Popen(spec.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True)
+                                    stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True,
+                                    preexec_fn=_die_with_parent(os.getpid()))
+            self.echo(f"[launcher] started {spec.name} (pid {proc.pid})")
             child = _Child(spec, proc)
             child.reader = threading.Thread(target=self._read, args=(child,), daemon=True)
             child.reader.start()
@@ -136,6 +232,8 @@ class Launcher:
         previous = self._install_signals()
         started = time.monotonic()
         try:
+            if self.stall_timeout_s is not None and any(s.ends_run for s in self.specs):
+                self.heartbeat = StepHeartbeat(self.env).start()
             self.start()
             message = ""
             code = 0
@@ -150,11 +248,22 @@ class Launcher:
                 if died:
                     c = died[0]
                     rc = c.process.returncode
-                    how = f"killed by {signal.Signals(-rc).name}" if rc < 0 else f"exit code {rc}"
                     last = "\n    ".join(list(c.tail)[-5:])
-                    message = f"node {c.spec.name!r} died ({how}); stopping the others" + (
-                        f"\n  its last output:\n    {last}" if last else "")
-                    code = 1
+                    tail = f"\n  its last output:\n    {last}" if last else ""
+                    if c.spec.ends_run and rc == EXIT_DIVERGED:
+                        errors = [line for line in c.tail if "ERROR" in line]
+                        message = (f"the run diverged: {c.spec.name} ended with exit code {rc}"
+                                   + (f": {errors[-1]}" if errors else tail))
+                        code = EXIT_DIVERGED
+                        break
+                    how = f"killed by {signal.Signals(-rc).name}" if rc < 0 else f"exit code {rc}"
+                    verb = "ended before the run did" if rc == 0 else "died"
+                    message = f"node {c.spec.name!r} {verb} ({how}); stopping the others" + tail
+                    code = EXIT_NODE_DIED
+                    break
+                stalled = self._stalled(started)
+                if stalled:
+                    message, code = stalled, EXIT_STALLED
                     break
                 if ended:
                     message = f"run complete ({ended[0].spec.name} finished)"
@@ -166,12 +275,35 @@ class Launcher:
                 if on_poll is not None:
                     on_poll()
                 time.sleep(0.05)
+            if code == EXIT_STALLED:
+                self.echo(f"[launcher] {message}")
             self.stop()
             codes = {c.spec.name: c.process.returncode for c in self.children}
             return LaunchResult(code, message, codes)
         finally:
+            if self.heartbeat is not None:
+                self.heartbeat.stop()
             for s, h in previous.items():
                 signal.signal(s, h)
+
+
+    def _stalled(self, started: float) -> str | None:
+        """The report of a stalled run, or None."""
+        beat = self.heartbeat
+        if beat is None:
+            return None
+        now = time.monotonic()
+        since, limit = ((now - started, self.startup_stall_s) if beat.last_step_monotonic is None
+                        else (now - beat.last_step_monotonic, self.stall_timeout_s))
+        if since <= limit:
+            return None
+        owner = next((c for c in self.children if c.spec.ends_run and c.process.poll() is None), None)
+        if owner is None:
+            return None
+        pid = owner.process.pid
+        first = "no first step" if beat.last_step_monotonic is None else f"no step (after {beat.steps} seen)"
+        return (f"{first} for {since:.0f} s from {owner.spec.name} (pid {pid}, state {process_state(pid)}): "
+                "the run is stalled; stopping the graph")
 
 
 # ---------------------------------------------------------------------- the hover graph
@@ -192,6 +324,20 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
     return script
 
 
+def _required_subscribers(estimator: bool, record: bool) -> list[str]:
+    """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics."""
+    from insect_aero.nodes.graph import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
+    readers = {TOPIC_STATE: ["aero"], TOPIC_CLOCK: ["wing_kinematics"], TOPIC_EVENTS: [], TOPIC_ODOM: [],
+               TOPIC_TF: []}
+    if estimator:
+        readers[TOPIC_STATE].append("stability_estimator")
+        readers[TOPIC_EVENTS].append("stability_estimator")
+    if record:
+        for names in readers.values():
+            names.append(RECORDER_NODE_NAME)
+    return [f"{topic}={name}" for topic, names in readers.items() for name in names]
+
+
 def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, script=None,
                 record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = "midpoint", estimator_method: str = "stroboscopic",
@@ -205,7 +351,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
     specs = []
     if record:
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
-                                           *(("--overwrite",) if overwrite else ())), stop_last=True))
+                                           *(("--overwrite",) if overwrite else ()),
+                                           "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec})))
     specs.append(NodeSpec("aero", node_command(
@@ -218,7 +365,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
-           "step_timeout_s": step_timeout_s}
+           "step_timeout_s": step_timeout_s,
+           "required_subscribers": _required_subscribers(estimator, bool(record))}
     if script:
         dyn["disturbance_script"] = json.dumps(script)
     specs.append(NodeSpec("dynamics", node_command("insect_sim.nodes.dynamics_node", dyn), ends_run=True))

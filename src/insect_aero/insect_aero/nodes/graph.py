@@ -37,9 +37,56 @@ WING_STATE_FIELDS = (("stroke_rad", "stroke"), ("stroke_rate_rad_s", "stroke_rat
 #: slow reader - e.g. the recorder - has not acknowledged; keep-all makes the writer wait).
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+#: Services of the graph (both sides: the server and every client). rclpy's default service QoS
+#: keeps the last 10 requests and responses: a burst of calls overwrites requests before the
+#: server takes them and responses before the client does (measured: 10-23 of 200 answered).
+#: Keep-all makes both the request and the response writer wait instead.
+SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 #: Reports that a late subscriber should still get (the latest derivative-based modes).
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def parse_endpoint_list(entries, what: str) -> dict[str, tuple[str, ...]]:
+    """``["TOPIC=NODE", ...]`` (a string-array parameter) -> {topic: (node names)}."""
+    out: dict[str, list[str]] = {}
+    for entry in entries:
+        topic, sep, node = str(entry).partition("=")
+        if not sep or not topic.startswith("/") or not node:
+            raise ValueError(f"{what}: {entry!r} is not TOPIC=NODE (e.g. /clock=wing_kinematics)")
+        out.setdefault(topic, []).append(node)
+    return {k: tuple(v) for k, v in out.items()}
+
+
+def unmatched_endpoints(node, topic: str, entity, required_nodes, side: str) -> str | None:
+    """Why ``entity`` (our publisher when ``side`` is "subscribers", our subscription when it is
+    "publishers") is not yet matched with the named nodes' endpoints on ``topic``; None when it is.
+
+    Counting matches is not enough: any other node on the domain (a second recorder, a
+    ``ros2 topic echo``) adds one. So: every named node must have an endpoint on the topic in the
+    ROS graph, and our entity must be matched with every discovered endpoint that it can match
+    (compatible QoS) - then the named ones are among the matched.
+    """
+    from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+    if side == "subscribers":
+        infos = node.get_subscriptions_info_by_topic(topic)
+        matched = entity.get_subscription_count()
+        compatible = [i for i in infos
+                      if qos_check_compatible(entity.qos_profile, i.qos_profile)[0] != QoSCompatibility.ERROR]
+    else:
+        infos = node.get_publishers_info_by_topic(topic)
+        matched = entity.get_publisher_count()
+        compatible = [i for i in infos
+                      if qos_check_compatible(i.qos_profile, entity.qos_profile)[0] != QoSCompatibility.ERROR]
+    present = {i.node_name for i in infos}
+    missing = [n for n in required_nodes if n not in present]
+    if missing:
+        return f"{side} of {topic}: no endpoint of {', '.join(missing)} yet"
+    if matched < len(compatible):
+        return f"{side} of {topic}: {matched} of {len(compatible)} discovered endpoints matched"
+    return None
 
 
 def wait_for_subscribers(node, publishers_and_counts, timeout_s: float, executor=None) -> bool:

@@ -34,15 +34,16 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
-                                     TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_KINEMATICS,
-                                     TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH)
+from insect_aero.nodes.graph import (LOCKSTEP_QOS, parse_endpoint_list, run_nodes, SERVICE_INJECT,
+                                     SERVICE_QOS, SERVICE_RESET, TOPIC_CLOCK, TOPIC_EVENTS,
+                                     TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH,
+                                     unmatched_endpoints)
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
 from ..coupling import AeroSample, advance
 from ..disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
-                                    apply_request, parse_request)
+                                    apply_request, check_at_step, check_schedule, parse_request)
 from ..periodic_orbit import find_periodic_orbit
 from ..responses import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
 from .sim_setup import declare_simulation_parameters, stamp_from_seconds
@@ -50,6 +51,12 @@ from .sim_setup import declare_simulation_parameters, stamp_from_seconds
 EXIT_DONE = 0
 EXIT_STALLED = 3
 EXIT_NOT_MATCHED = 4
+EXIT_DIVERGED = 5
+
+#: the graph's own nodes whose endpoints must be matched before step 0 (the launcher adds the
+#: estimator and its recorder): TOPIC=NODE
+DEFAULT_REQUIRED_SUBSCRIBERS = (f"{TOPIC_STATE}=aero", f"{TOPIC_CLOCK}=wing_kinematics")
+DEFAULT_REQUIRED_PUBLISHERS = (f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics")
 
 
 def _float_param(node, name, default, low, high, description):
@@ -113,6 +120,17 @@ class DynamicsNode(Node):
             _float_param(self, "max_velocity_disturbance_nd", 0.05, 0.0, 1.0, "largest |du|, |dw| accepted (U)"),
             _float_param(self, "max_rate_disturbance_nd", 0.05, 0.0, 2.0, "largest |dq| accepted (U/c)"),
             _float_param(self, "max_pitch_disturbance_rad", 0.2, 0.0, 1.5, "largest |dtheta| accepted (rad)"))
+        self._reset_on_divergence = self.declare_parameter("reset_on_divergence", False, ParameterDescriptor(
+            description="on divergence, put the state back on the periodic orbit (an event) and go on, "
+                        "instead of ending the run with exit code 5", read_only=True)).value
+        self._required_subs = parse_endpoint_list(self.declare_parameter(
+            "required_subscribers", list(DEFAULT_REQUIRED_SUBSCRIBERS), ParameterDescriptor(
+                description="TOPIC=NODE: nodes whose subscriptions must be matched before step 0",
+                read_only=True)).value, "required_subscribers")
+        self._required_pubs = parse_endpoint_list(self.declare_parameter(
+            "required_publishers", list(DEFAULT_REQUIRED_PUBLISHERS), ParameterDescriptor(
+                description="TOPIC=NODE: nodes whose publishers must be matched before step 0",
+                read_only=True)).value, "required_publishers")
         script = self.declare_parameter("disturbance_script", "", ParameterDescriptor(
             description='JSON list of {"at_step": k, "values": {"du_nd": 0.01, ...}, "description": ""}',
             read_only=True)).value
@@ -127,8 +145,11 @@ class DynamicsNode(Node):
         self._y = np.array(self._orbit.samples[0], dtype=float)
         self._pending: dict[int, list[tuple[int, DisturbanceRequest]]] = {}
         self._next_event_id = 1
+        self._dev = np.zeros(4)
         for step, names, values, desc in parse_script(script):
             req = parse_request(names, values, self._limits, s.system, step * s.system.dt_s, desc)
+            check_at_step(step, 0, self._max_steps)
+            check_schedule(self._pending_requests(), step, req, self._dev, self._limits)
             self._schedule(step, req)
 
         self._pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, LOCKSTEP_QOS)
@@ -137,9 +158,10 @@ class DynamicsNode(Node):
         self._pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, LOCKSTEP_QOS)
         self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
-        self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
-        self.create_service(InjectDisturbance, SERVICE_INJECT, self._on_inject)
-        self.create_service(Trigger, SERVICE_RESET, self._on_reset)
+        self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
+        # keep-all on both sides: every request is taken and answered (a burst overwrites nothing)
+        self.create_service(InjectDisturbance, SERVICE_INJECT, self._on_inject, qos_profile=SERVICE_QOS)
+        self.create_service(Trigger, SERVICE_RESET, self._on_reset, qos_profile=SERVICE_QOS)
         self.finished: Future = Future()
         self.exit_code = EXIT_DONE
         self._last_progress = time.monotonic()
@@ -160,16 +182,19 @@ class DynamicsNode(Node):
         self._pending.setdefault(step, []).append((event_id, req))
         return event_id
 
+    def _pending_requests(self) -> dict[int, list[DisturbanceRequest]]:
+        return {step: [req for _, req in due] for step, due in self._pending.items()}
+
     def _on_inject(self, request, response):
+        # answered here, when received: accepted into the pending schedule or rejected; the
+        # DisturbanceEvent follows when it takes effect
         next_step = self._k + 1
         at = request.at_step if request.at_step != 0 else next_step
-        if at < next_step:
-            response.accepted = False
-            response.message = f"at_step {at} is not in the future (the next step is {next_step})"
-            return response
         try:
+            check_at_step(at, next_step, self._max_steps)
             req = parse_request(request.names, request.values, self._limits, self.setup.system,
                                 at * self.setup.system.dt_s, request.description)
+            check_schedule(self._pending_requests(), at, req, self._dev, self._limits)
         except DisturbanceRejected as exc:
             response.accepted = False
             response.message = f"rejected: {exc}"
@@ -215,7 +240,26 @@ class DynamicsNode(Node):
             (f"publishers of {TOPIC_WRENCH}", self.count_publishers(TOPIC_WRENCH), 1),
             (f"publishers of {TOPIC_KINEMATICS}", self.count_publishers(TOPIC_KINEMATICS), 1),
         )
-        return [f"{label}: {have}/{need}" for label, have, need in checks if have < need]
+        missing = [f"{label}: {have}/{need}" for label, have, need in checks if have < need]
+        ours = {TOPIC_STATE: self._pub_state, TOPIC_CLOCK: self._pub_clock, TOPIC_EVENTS: self._pub_events,
+                TOPIC_ODOM: self._pub_odom, TOPIC_TF: self._pub_tf}
+        for topic, names in self._required_subs.items():
+            if topic in ours:
+                why = unmatched_endpoints(self, topic, ours[topic], names, "subscribers")
+            else:
+                why = f"required_subscribers: {topic} is not a topic of this node"
+            if why:
+                missing.append(why)
+        for topic, names in self._required_pubs.items():
+            if topic == TOPIC_WRENCH:
+                why = unmatched_endpoints(self, topic, self._sub_wrench, names, "publishers")
+            elif not (present := {i.node_name for i in self.get_publishers_info_by_topic(topic)}) >= set(names):
+                why = f"publishers of {topic}: no endpoint of {', '.join(sorted(set(names) - present))} yet"
+            else:
+                why = None
+            if why:
+                missing.append(why)
+        return missing
 
     def _try_start(self) -> None:
         missing = self.missing_endpoints()
@@ -237,6 +281,7 @@ class DynamicsNode(Node):
         self._last_progress = time.monotonic()
         self._apply_due()
         dev, _ = self._monitor.check(self._k, self._y[None, :], np.array([True]))
+        self._dev = dev[0]
         self._publish_step(dev[0])
 
     def _publish_step(self, dev) -> None:
@@ -302,11 +347,11 @@ class DynamicsNode(Node):
         self._last_progress = time.monotonic()
         self._apply_due()
         dev, bad = self._monitor.check(self._k, self._y[None, :], self._active)
-        if bad[0]:
-            self._status = STATUS_DIVERGED
-            self.get_logger().warning(f"run ended: {self._monitor.diverged_msg[0]}")
-            self._finish(EXIT_DONE)
+        if bad[0] and not self._on_divergence(dev[0]):
             return
+        if bad[0]:
+            dev, _ = self._monitor.check(self._k, self._y[None, :], self._active)
+        self._dev = dev[0]
         if self._monitor.first_nonlinear[0] is not None and self._status == STATUS_OK:
             self._status = STATUS_NONLINEAR
             self.get_logger().info(f"left the linear range at step {self._k}")
@@ -314,6 +359,30 @@ class DynamicsNode(Node):
         if self._max_steps and self._k >= self._max_steps:
             self.get_logger().info(f"done: {self._k} steps ({self._k / s.system.steps_per_wingbeat:.1f} wingbeats)")
             self._finish(EXIT_DONE)
+
+    def _on_divergence(self, dev) -> bool:
+        """The state passed a hard limit at step k. Either end the run (one ERROR naming the step
+        and the state; the diverged state is published with status "diverged" so that every
+        subscriber knows; exit code 5), or with ``reset_on_divergence`` put it back on the orbit
+        as a disturbance event and go on. True if the run goes on."""
+        y = self._y
+        what = (f"{self._monitor.diverged_msg[0]}; state u={y[0]:.4g} m/s w={y[1]:.4g} m/s q={y[2]:.4g} rad/s "
+                f"theta={y[3]:.4g} rad x={y[4]:.4g} m z={y[5]:.4g} m; deviation from the orbit "
+                f"(du+, dw+, dq+, dtheta) = ({', '.join(f'{v:.3g}' for v in dev)})")
+        if self._reset_on_divergence:
+            self.get_logger().warning(f"{what}: reset to the periodic orbit (reset_on_divergence)")
+            self._monitor.diverged_msg[0] = None
+            event_id = self._next_event_id
+            self._next_event_id += 1
+            self._pending.setdefault(self._k, []).insert(0, (event_id, DisturbanceRequest(
+                reset_to_trim=True, description=f"reset_on_divergence at step {self._k}")))
+            self._apply_due()
+            return True
+        self._status = STATUS_DIVERGED
+        self.get_logger().error(what)
+        self._publish_step(dev)
+        self._finish(EXIT_DIVERGED)
+        return False
 
     def _watchdog(self) -> None:
         if self._started and not self.finished.done() and time.monotonic() - self._last_progress > self._timeout_s:

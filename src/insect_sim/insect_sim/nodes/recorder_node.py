@@ -13,8 +13,9 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   value), else (no header, or a zero stamp) the latest ``/clock`` received, 0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
-- SIGINT/SIGTERM: stop discovering, take what is still queued, finalise the file (summary and
-  indexes), print a summary, exit 0. After SIGKILL the completed chunks are in the file (flushed
+- SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.5 s: a graph that is
+  still running never goes quiet), finalise the file (summary and indexes), print a summary,
+  exit 0. Started by the launcher, it gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG). After SIGKILL the completed chunks are in the file (flushed
   after each chunk); see docs/recording.md, "Recovery".
 
 It prints ``recorder: recording FILE`` once it is ready, and ``recorder: subscribed TOPIC
@@ -214,7 +215,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
 def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=(),
            chunk_size: int = bag_io.DEFAULT_CHUNK_SIZE, compression: str | None = None,
            discovery_period_s: float = DEFAULT_DISCOVERY_PERIOD_S, quiet: bool = False,
-           ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25) -> int:
+           ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
+           max_drain_s: float = 0.5) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
     event); returns the exit code.
 
@@ -258,10 +260,12 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
             f'chunks of {chunk_size} bytes)')
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
             executor.spin_once(timeout_sec=0.05)
-        # Take what the subscriptions still hold: spin until nothing came for a while.
+        # Take what the subscriptions still hold: spin until nothing came for drain_s, but no
+        # longer than max_drain_s in all (a graph that goes on publishing never goes quiet).
         node.timer.cancel()
-        node.last_message_monotonic = time.monotonic()
-        while context.ok() and time.monotonic() - node.last_message_monotonic < drain_s:
+        node.last_message_monotonic = drain_started = time.monotonic()
+        while (context.ok() and time.monotonic() - node.last_message_monotonic < drain_s
+               and time.monotonic() - drain_started < max_drain_s):
             executor.spin_once(timeout_sec=0.02)
     except ExternalShutdownException:
         pass

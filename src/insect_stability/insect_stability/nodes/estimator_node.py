@@ -1,7 +1,9 @@
 """Stability estimator node: identifies A online from the body-state stream and the disturbance
 events, and publishes the eigenmodes whenever the estimate updates (once per wingbeat after
 enough data) on ``/insect/stability/identified``, with the fit quality and a converged flag.
-The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
+A body state with status "diverged" (the dynamics node's last, when the run diverged) ends
+the estimate: the last report is republished with ``converged`` false, and no later one is
+converged. The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
 code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
 
 A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
@@ -89,13 +91,33 @@ class EstimatorNode(Node):
         self.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS)
         self._published_derivatives = False
         self.last_estimate = None
+        self._last_analysis = None
+        #: the step at which the dynamics node reported divergence (None: it did not)
+        self.diverged_at: int | None = None
         self.get_logger().info(f"estimator for {self._insect.name} ({method}); derivative-based eigenvalues "
                                f"(U/c): {np.round(self._derivative_analysis.eigenvalues_uc, 5).tolist()}")
 
     def _on_event(self, msg: DisturbanceEvent) -> None:
         self._estimator.add_event(msg.effective_step)
 
+    def _on_diverged(self, msg: BodyState) -> None:
+        """The run diverged: the estimate is not converged, whatever the fit said before (the
+        last report says so, with the last identified A)."""
+        self.diverged_at = msg.step_index
+        self.get_logger().error(f"the dynamics node reported divergence at step {msg.step_index}: "
+                                "the identified modes are not converged")
+        if self._last_analysis is not None:
+            estimate = self.last_estimate
+            self._pub_identified.publish(report_msg(self._last_analysis, self._insect.name,
+                                                    StabilityReport.SOURCE_IDENTIFIED, estimate.method,
+                                                    msg.header.stamp, estimate.fit_quality, False,
+                                                    estimate.n_samples))
+
     def _on_state(self, msg: BodyState) -> None:
+        if msg.status == BodyState.STATUS_DIVERGED:
+            if self.diverged_at is None:
+                self._on_diverged(msg)
+            return
         if not self._published_derivatives:
             self._pub_derivatives.publish(report_msg(self._derivative_analysis, self._insect.name,
                                                      StabilityReport.SOURCE_DERIVATIVES, "derivatives",
@@ -113,9 +135,11 @@ class EstimatorNode(Node):
         except ValueError:
             return
         self.last_estimate = estimate
+        self._last_analysis = analysis
+        converged = estimate.converged and self.diverged_at is None
         self._pub_identified.publish(report_msg(analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED,
                                                 estimate.method, msg.header.stamp, estimate.fit_quality,
-                                                estimate.converged, estimate.n_samples))
+                                                converged, estimate.n_samples))
 
 
 def main(args=None) -> int:
