@@ -42,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     parser.add_argument("--timeout", type=float, default=None, help="give up after this many seconds")
+    parser.add_argument("--stall-timeout", type=float, default=30.0, metavar="SECONDS",
+                        help="report a run in which no step comes for this long and stop it (exit 3; "
+                             "default %(default)s)")
 
 
 def _check(args) -> str | None:
@@ -190,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     progress.start()
     started = time.monotonic()
     try:
-        result = Launcher(specs, echo=echo).run(timeout_s=args.timeout)
+        result = Launcher(specs, echo=echo, stall_timeout_s=args.stall_timeout).run(timeout_s=args.timeout)
     finally:
         progress.stop()
     elapsed = time.monotonic() - started

@@ -341,7 +341,8 @@ def _required_subscribers(estimator: bool, record: bool) -> list[str]:
 def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, script=None,
                 record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = "midpoint", estimator_method: str = "stroboscopic",
-                step_timeout_s: float = 10.0, extra_state_subscribers: int = 0) -> list[NodeSpec]:
+                step_timeout_s: float = 10.0, extra_state_subscribers: int = 0,
+                reset_on_divergence: bool = False) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
@@ -366,7 +367,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
            "step_timeout_s": step_timeout_s,
-           "required_subscribers": _required_subscribers(estimator, bool(record))}
+           "required_subscribers": _required_subscribers(estimator, bool(record)),
+           "reset_on_divergence": reset_on_divergence}
     if script:
         dyn["disturbance_script"] = json.dumps(script)
     specs.append(NodeSpec("dynamics", node_command("insect_sim.nodes.dynamics_node", dyn), ends_run=True))
