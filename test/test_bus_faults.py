@@ -1,0 +1,252 @@
+"""Service bursts and process faults on the real bus (real node processes, Fast DDS).
+
+- 2 clients x 200 ``inject_disturbance`` calls in a burst: 400 responses, and the applied events
+  are exactly the accepted responses; the sum limit at one step holds;
+- SIGKILL of the launcher: its nodes die with it, the recorder finalises the bag;
+- SIGSTOP of the dynamics node: the launcher reports the stall (naming the process) and stops;
+- SIGINT to the recorder under ``launch --record``: it finalises and exits while the graph runs;
+- another subscriber on the domain does not let step 0 go before the launcher's own recorder;
+- a diverged run ends non-zero with one ERROR; ``reset_on_divergence`` and ``reset_to_trim`` keep
+  a run going.
+
+Each test ends on steps and events; the deadlines only guard against hangs. Every PID a test
+starts (directly or through the launcher) is gone at its end.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import threading
+import time
+
+import pytest
+
+from insect_aero.nodes.graph import LOCKSTEP_QOS, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_STATE
+from insect_sim.launcher import Launcher, hover_graph
+
+SPW = 32
+BURST = "test/bus_tools/burst.py"
+LAUNCH = ("-m", "insect_sim.cli", "launch", "--steps-per-wingbeat", str(SPW))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _node_pids(child, names, timeout_s=60.0) -> dict[str, int]:
+    pids = {}
+    for name in names:
+        match = child.wait_for_line(rf"\[launcher\] started {name} \(pid (\d+)\)", timeout_s)
+        pids[name] = int(match.group(1))
+    return pids
+
+
+def _kill_all(pids) -> None:
+    for pid in pids:
+        if _alive(pid):
+            try:
+                os.kill(pid, signal.SIGCONT)
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def _finalised(path) -> bool:
+    from mcap.reader import make_reader
+    with open(path, "rb") as f:
+        try:
+            return make_reader(f).get_summary() is not None
+        except Exception:
+            return False
+
+
+def _bag_steps(path):
+    from mcap_ros2.reader import read_ros2_messages
+    return [m.ros_msg.step_index for m in read_ros2_messages(str(path), topics=[TOPIC_STATE])]
+
+
+def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_accepted(child_process, wait_until):
+    at_step, steps = 40 * SPW, 42 * SPW
+    launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", str(steps // SPW))
+    events = child_process(BURST, "events", "--until-step", str(steps))
+    events.wait_for_line("ready", 60)
+    # each client: 200 calls of du_nd = 2e-4 for the same step: the limit 0.05 holds for the sum,
+    # so about 250 of the 400 are accepted, whichever client sent them
+    clients = [child_process(BURST, "client", "--name", f"burst_{i}", "--calls", "200", "--values", "du_nd=0.0002",
+                             "--at-step", str(at_step), "--start-after-step", str(SPW)) for i in range(2)]
+    results = []
+    for c in clients:
+        c.wait_for_line("ready", 90)
+    for c in clients:
+        results.append(json.loads(c.wait_for_line(r'^\{"calls"', 120).string))
+    events.wait_for_line(r'^\{"step"', 240)
+    assert launch.wait(60) in (0, 5), launch.output()
+    applied = [json.loads(line) for line in events.output().splitlines() if line.startswith('{"event_id"')]
+    accepted = [i for r in results for i in r["accepted_ids"]]
+    assert [r["responses"] for r in results] == [200, 200]
+    assert len(accepted) in (249, 250), len(accepted)       # 250 x 2e-4 = 0.05, give or take rounding
+    assert sorted(e["event_id"] for e in applied) == sorted(accepted)
+    assert {e["effective_step"] for e in applied} == {at_step}
+    rejected = {m for r in results for m in r["rejected_messages"]}
+    # the sum (or the deviation it leads to: the orbit's own rounding adds ~1e-15) passes the limit
+    assert rejected and all(f"at step {at_step}" in m and "linear-range limit 0.05" in m for m in rejected), rejected
+
+
+def test_sigkill_of_the_launcher_leaves_no_node_and_a_finalised_bag(child_process, tmp_path, wait_until):
+    bag = tmp_path / "killed.mcap"
+    launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "100000", "--record", str(bag))
+    pids = _node_pids(launch, ("recorder", "wing_kinematics", "aero", "stability_estimator", "dynamics"))
+    try:
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        launch.send(signal.SIGKILL)
+        launch.wait(15)
+        wait_until(lambda: not any(_alive(p) for p in pids.values()), 30, "every node to die with the launcher")
+    finally:
+        _kill_all(pids.values())
+    assert _finalised(bag)
+    steps = _bag_steps(bag)
+    assert steps[:3] == [0, 1, 2] and steps == sorted(steps)
+
+
+def test_a_stopped_dynamics_node_is_reported_and_the_graph_stopped(child_process, wait_until):
+    launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", "100000",
+                           "--stall-timeout", "5")
+    pids = _node_pids(launch, ("wing_kinematics", "aero", "dynamics"))
+    try:
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        os.kill(pids["dynamics"], signal.SIGSTOP)
+        line = launch.wait_for_line(r"no step .* from dynamics \(pid (\d+), state T \(stopped\)\)", 120)
+        assert int(line.group(1)) == pids["dynamics"]
+        assert launch.wait(60) == 3
+        wait_until(lambda: not any(_alive(p) for p in pids.values()), 30, "every node to be stopped")
+    finally:
+        _kill_all(pids.values())
+
+
+def test_sigint_to_the_recorder_under_launch_finalises_while_the_graph_runs(child_process, tmp_path, wait_until):
+    bag = tmp_path / "interrupted.mcap"
+    launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", "100000",
+                           "--record", str(bag))
+    pids = _node_pids(launch, ("recorder", "wing_kinematics", "aero", "dynamics"))
+    try:
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        os.kill(pids["recorder"], signal.SIGINT)
+        # the graph would run for ever: the recorder's exit is its own
+        launch.wait_for_line(r"\[recorder\] recorder: wrote \d+ messages .*finalised", 30)
+        wait_until(lambda: not _alive(pids["recorder"]), 30, "the recorder to exit")
+        assert launch.wait(60) == 1
+        assert "node 'recorder' ended before the run did (exit code 0)" in launch.output()
+    finally:
+        _kill_all(pids.values())
+    assert _finalised(bag)
+
+
+def test_another_subscriber_does_not_start_the_run_before_the_launchers_recorder(child_process, tmp_path):
+    other = child_process("-m", "insect_sim.cli", "record", str(tmp_path / "other.mcap"))
+    other.wait_for_line("recorder: recording", 60)
+    bag = tmp_path / "run.mcap"
+    launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "3", "--record", str(bag))
+    assert launch.wait(180) == 0, launch.output()
+    assert _bag_steps(bag) == list(range(3 * SPW + 1))
+
+
+class _Probe:
+    """Events and states from the bus, and the reset_to_trim service, in this process."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from std_srvs.srv import Trigger
+
+        from insect_msgs.msg import BodyState, DisturbanceEvent
+        self.node = rclpy.create_node("test_fault_probe", context=context)
+        self.events, self.last_step = [], -1
+        self.node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self.events.append, LOCKSTEP_QOS)
+        self.node.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self.reset = self.node.create_client(Trigger, SERVICE_RESET, qos_profile=SERVICE_QOS)
+        self.executor = EventsExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _on_state(self, msg):
+        self.last_step = msg.step_index
+
+    def _spin(self):
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.node.destroy_node()
+
+
+def _run(specs, env, lines):
+    launcher = Launcher(specs, env=env, echo=lines.append)
+    box = {}
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=600)), daemon=True)
+    thread.start()
+    return launcher, thread, box
+
+
+#: a full-size pitch and velocity step: the unstable oscillation passes the hard limit in
+#: tens of wingbeats instead of the ~900 it takes from the orbit's own rounding
+DIVERGING = [{"at_step": SPW, "values": {"du_nd": 0.05, "dtheta_rad": 0.2}, "description": "to diverge"}]
+
+
+def test_a_diverged_run_ends_non_zero_with_one_error(ros_env, ros_context):
+    probe = _Probe(ros_context)
+    lines = []
+    specs = hover_graph("hoverfly", SPW, 0, DIVERGING, estimator=True, extra_state_subscribers=1)
+    launcher, thread, box = _run(specs, ros_env, lines)
+    try:
+        thread.join(timeout=600)
+        result = box["result"]
+    finally:
+        probe.close()
+        if thread.is_alive():
+            launcher.stop()
+    errors = [line for line in lines if line.startswith("[dynamics]") and "ERROR" in line]
+    assert result.exit_code == 5, result.message
+    assert len(errors) == 1 and re.search(r"diverged at step \d+: .* state u=", errors[0]), errors
+    assert "the run diverged" in result.message
+    assert any("[stability_estimator]" in line and "reported divergence" in line for line in lines)
+    assert all(code is not None for code in result.exit_codes.values())
+
+
+def test_reset_on_divergence_and_reset_to_trim_keep_a_run_going(ros_env, ros_context, wait_until):
+    from std_srvs.srv import Trigger
+    probe = _Probe(ros_context)
+    lines = []
+    specs = hover_graph("hoverfly", SPW, 0, DIVERGING, estimator=False, extra_state_subscribers=1,
+                        reset_on_divergence=True)
+    launcher, thread, box = _run(specs, ros_env, lines)
+    try:
+        wait_until(lambda: any("reset_on_divergence" in e.description for e in probe.events), 600,
+                   "a reset on divergence")
+        reset_step = next(e.effective_step for e in probe.events if "reset_on_divergence" in e.description)
+        wait_until(lambda: probe.last_step > reset_step + 2 * SPW, 120, "steps after the reset")
+        assert probe.reset.wait_for_service(timeout_sec=30)
+        future = probe.reset.call_async(Trigger.Request())
+        wait_until(future.done, 30, "the reset_to_trim response")
+        assert future.result().success
+        wait_until(lambda: any(e.description.startswith("reset_to_trim") for e in probe.events), 60,
+                   "the reset_to_trim event")
+        assert thread.is_alive(), box
+        launcher.request_stop()
+        thread.join(timeout=60)
+        result = box["result"]
+    finally:
+        probe.close()
+        if thread.is_alive():
+            launcher.stop()
+    assert result.exit_code == 130 and all(code == 0 for code in result.exit_codes.values()), result
+    assert not any("ERROR" in line for line in lines if line.startswith("[dynamics]"))
