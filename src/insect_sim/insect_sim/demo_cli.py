@@ -127,8 +127,12 @@ def run(args: argparse.Namespace) -> int:
     env["PYTHONUNBUFFERED"] = "1"
     code, summary, timings["bus run"] = _launch(args, bag, env)
     if code != 0 or not bag.exists():
-        print(f"{PROG}: error: the bus run failed (exit {code}): {summary.get('message', 'see the output above')}",
-              file=sys.stderr)
+        why = "the run diverged" if code == 5 else "the bus run failed"
+        message = summary.get("message", "see the output above")
+        # a report of an earlier run in DIR must not stand for this one
+        (out / "report.md").write_text(f"# FAILED: {why} (launch exit {code})\n\n{message}\n\n"
+                                       "No identification is reported for this run.\n")
+        print(f"{PROG}: error: {why} (exit {code}): {message}", file=sys.stderr)
         return 1
     ident = summary.get("identified") or {}
     if ident:

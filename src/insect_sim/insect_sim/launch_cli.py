@@ -5,6 +5,8 @@ disturbance in u, w, q and theta in turn (each segment back on the orbit), while
 identifies A and publishes the eigenmodes. The run ends when the dynamics node has done
 ``--wingbeats``; SIGINT/SIGTERM stop every node cleanly; a node that dies is reported and the
 others are stopped. ``--single-process`` runs all nodes in this process on one executor.
+Exit codes: 0 run complete; 1 a node died; 3 the run stalled (no step for ``--stall-timeout``
+seconds); 5 the run diverged; 130/143 stopped by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -136,7 +138,8 @@ class Progress:
 
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
-    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record}
+    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record,
+           "diverged": code == 5}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
         out["identified"] = {"converged": bool(rep.converged), "fit_quality": rep.fit_quality,

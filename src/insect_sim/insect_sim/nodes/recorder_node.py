@@ -13,7 +13,7 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   value), else (no header, or a zero stamp) the latest ``/clock`` received, 0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
-- SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.5 s: a graph that is
+- SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.25 s: a graph that is
   still running never goes quiet), finalise the file (summary and indexes), print a summary,
   exit 0. Started by the launcher, it gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG). After SIGKILL the completed chunks are in the file (flushed
   after each chunk); see docs/recording.md, "Recovery".
@@ -216,7 +216,7 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
            chunk_size: int = bag_io.DEFAULT_CHUNK_SIZE, compression: str | None = None,
            discovery_period_s: float = DEFAULT_DISCOVERY_PERIOD_S, quiet: bool = False,
            ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
-           max_drain_s: float = 0.5) -> int:
+           max_drain_s: float = 0.25) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
     event); returns the exit code.
 
