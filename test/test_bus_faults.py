@@ -23,7 +23,8 @@ import time
 
 import pytest
 
-from insect_aero.nodes.graph import LOCKSTEP_QOS, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_STATE
+from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
+                                     TOPIC_LOADS, TOPIC_STATE)
 from insect_sim.launcher import Launcher, hover_graph
 
 SPW = 32
@@ -66,9 +67,9 @@ def _finalised(path) -> bool:
             return False
 
 
-def _bag_steps(path):
+def _bag_steps(path, topic=TOPIC_STATE):
     from mcap_ros2.reader import read_ros2_messages
-    return [m.ros_msg.step_index for m in read_ros2_messages(str(path), topics=[TOPIC_STATE])]
+    return [m.ros_msg.step_index for m in read_ros2_messages(str(path), topics=[topic])]
 
 
 def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_accepted(child_process, wait_until):
@@ -154,6 +155,8 @@ def test_another_subscriber_does_not_start_the_run_before_the_launchers_recorder
     launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "3", "--record", str(bag))
     assert launch.wait(180) == 0, launch.output()
     assert _bag_steps(bag) == list(range(3 * SPW + 1))
+    for topic in (TOPIC_KINEMATICS, TOPIC_LOADS):
+        assert _bag_steps(bag, topic)[:2] == [0, 1], topic
 
 
 class _Probe:

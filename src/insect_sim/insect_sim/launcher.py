@@ -354,10 +354,14 @@ def hover_graph(insect: str, steps_per_wingbeat: int = 64, max_steps: int = 0, s
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ()),
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
+    from insect_aero.nodes.graph import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_WRENCH
+    recorder = [RECORDER_NODE_NAME] if record else []
     specs.append(NodeSpec("wing_kinematics", node_command(
-        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec})))
+        "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "required_subscribers": [
+            f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]})))
     specs.append(NodeSpec("aero", node_command(
-        "insect_aero.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec})))
+        "insect_aero.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec, "required_subscribers": [
+            f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]})))
     if estimator:
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_stability.nodes.estimator_node",

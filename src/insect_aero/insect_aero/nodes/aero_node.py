@@ -22,8 +22,8 @@ from ..blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry,
 from ..insects import load_insect
 from ..kinematics import WingAngles
 from ..nondim import reference_scales
-from .graph import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH, WING_STATE_FIELDS, run_nodes,
-                    wait_for_subscribers)
+from .graph import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH, WING_STATE_FIELDS,
+                    declare_required_subscribers, run_nodes, wait_for_named_subscribers, wait_for_subscribers)
 
 
 _ANGLE_FIELDS = tuple(field for field, _attr in WING_STATE_FIELDS)   # in WingAngles order
@@ -76,6 +76,8 @@ class AeroNode(Node):
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
         self._wrench = WrenchStamped()
         self._wrench.header.frame_id = "base_link"
+        # by name, not only by count: another subscriber on the domain must not stand in for ours
+        self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
         self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
         self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._ready = False
@@ -99,6 +101,9 @@ class AeroNode(Node):
             # the dynamics node (and a recorder) on the wrench; only a recorder on the breakdown
             wait_for_subscribers(self, [(self._pub_wrench, self._min_subscribers),
                                         (self._pub, self._min_subscribers - 1)], timeout_s=30.0)
+            publishers = {TOPIC_WRENCH: self._pub_wrench, TOPIC_LOADS: self._pub}
+            for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
             self._ready = True
         loads = self.compute(kin, state)
         # the wrench first: it is what the dynamics node waits for

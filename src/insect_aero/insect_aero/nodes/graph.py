@@ -89,6 +89,29 @@ def unmatched_endpoints(node, topic: str, entity, required_nodes, side: str) -> 
     return None
 
 
+def declare_required_subscribers(node, default) -> dict[str, tuple[str, ...]]:
+    """The ``required_subscribers`` parameter (string array ``TOPIC=NODE``) of a node."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    value = node.declare_parameter("required_subscribers", list(default), ParameterDescriptor(
+        description="TOPIC=NODE: nodes whose subscriptions must be matched before the first publish",
+        read_only=True)).value
+    return parse_endpoint_list(value, "required_subscribers")
+
+
+def wait_for_named_subscribers(node, publishers: dict, required: dict, timeout_s: float) -> list[str]:
+    """Wait (sleeping; the graph is discovered by the middleware's own threads) until each
+    publisher in ``publishers`` ({topic: publisher}) is matched with the ``required`` nodes'
+    subscriptions ({topic: names}); what is still missing after ``timeout_s`` (empty: all)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = [why for topic, names in required.items()
+                   if (why := (unmatched_endpoints(node, topic, publishers[topic], names, "subscribers")
+                               if topic in publishers else f"{topic} is not published by this node"))]
+        if not missing or time.monotonic() > deadline:
+            return missing
+        time.sleep(0.02)
+
+
 def wait_for_subscribers(node, publishers_and_counts, timeout_s: float, executor=None) -> bool:
     """Spin until each publisher has at least its count of matched subscriptions."""
     deadline = time.monotonic() + timeout_s

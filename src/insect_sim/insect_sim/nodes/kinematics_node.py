@@ -20,7 +20,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, WING_STATE_FIELDS, run_nodes,
+from insect_aero.nodes.graph import (LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, WING_STATE_FIELDS,
+                                     declare_required_subscribers, run_nodes, wait_for_named_subscribers,
                                      wait_for_subscribers)
 from insect_msgs.msg import WingKinematics, WingState
 
@@ -45,6 +46,8 @@ class KinematicsNode(Node):
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions to wait for before the first publish", read_only=True)).value
+        # by name, not only by count: another subscriber on the domain must not stand in for ours
+        self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
@@ -81,6 +84,9 @@ class KinematicsNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
             self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
+        if self._next_step == 0:
+            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
         self._publish_until(step + self._lead)
