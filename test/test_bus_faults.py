@@ -23,7 +23,7 @@ import time
 
 import pytest
 
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
+from insect_aero.nodes.graph import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
                                      TOPIC_LOADS, TOPIC_STATE)
 from insect_sim.launcher import Launcher, hover_graph
 
@@ -168,11 +168,13 @@ class _Probe:
         from std_srvs.srv import Trigger
 
         from insect_msgs.msg import BodyState, DisturbanceEvent
+        from insect_msgs.srv import InjectDisturbance
         self.node = rclpy.create_node("test_fault_probe", context=context)
         self.events, self.last_step = [], -1
         self.node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self.events.append, LOCKSTEP_QOS)
         self.node.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self.reset = self.node.create_client(Trigger, SERVICE_RESET, qos_profile=SERVICE_QOS)
+        self.inject = self.node.create_client(InjectDisturbance, SERVICE_INJECT, qos_profile=SERVICE_QOS)
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -241,6 +243,11 @@ def test_reset_on_divergence_and_reset_to_trim_keep_a_run_going(ros_env, ros_con
         future = probe.reset.call_async(Trigger.Request())
         wait_until(future.done, 30, "the reset_to_trim response")
         assert future.result().success
+        # at_step is bounded: the last uint64 is refused, nothing scheduled
+        from insect_msgs.srv import InjectDisturbance
+        far = probe.inject.call_async(InjectDisturbance.Request(names=["du_nd"], values=[0.001], at_step=2**64 - 1))
+        wait_until(far.done, 30, "the inject response")
+        assert not far.result().accepted and "steps ahead of the next step" in far.result().message
         wait_until(lambda: any(e.description.startswith("reset_to_trim") for e in probe.events), 60,
                    "the reset_to_trim event")
         assert thread.is_alive(), box

@@ -181,6 +181,8 @@ class Launcher:
             self.echo(f"[{child.spec.name}] {line}")
 
     def start(self) -> None:
+        """Start every node. PR_SET_PDEATHSIG follows the *thread* that forked: call it from the
+        thread that supervises (as :meth:`run` does), not from a short-lived one."""
         for spec in self.specs:
             proc = subprocess.Popen(spec.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True,
