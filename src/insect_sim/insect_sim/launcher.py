@@ -6,8 +6,9 @@ SIGINT/SIGTERM to every child, stops the others when one dies unexpectedly (and 
 its exit code and last output lines), and ends the run when the dynamics node finishes (it owns
 the simulated time and exits after ``max_steps``). Faults leave nothing behind and nothing silent:
 
-- every child gets ``PR_SET_PDEATHSIG`` = SIGTERM: if the launcher dies (even by SIGKILL) the
-  kernel stops its nodes, and the recorder finalises its file on that SIGTERM;
+- every child gets ``PR_SET_PDEATHSIG`` = SIGTERM (set by a ``python -c`` prelude that then
+  execs the node): if the launcher dies (even by SIGKILL) the kernel stops its nodes, and the
+  recorder finalises its file on that SIGTERM;
 - the heartbeat (:class:`StepHeartbeat`, a best-effort ``/clock`` reader that never slows the
   lock-step) reports a run in which no step came for ``stall_timeout_s`` (e.g. the dynamics
   node SIGSTOPped), names the process and its state, and stops the graph (exit 3);
@@ -58,16 +59,17 @@ def ros_param(name: str, value) -> tuple[str, str]:
     return ("-p", f"{name}:={text}")
 
 
-def _die_with_parent(parent_pid: int):
-    """A ``preexec_fn``: SIGTERM this child when the launcher thread that started it exits."""
-    import ctypes
-    libc = ctypes.CDLL(None, use_errno=True)
+#: run before the node's own program (``python -c`` then exec, so no Python code runs between
+#: fork and exec in the launcher's threaded interpreter, which a ``preexec_fn`` would do): ask the
+#: kernel for SIGTERM when the launcher's thread dies; if it died before that, stop at once
+_DIE_WITH_PARENT = ("import ctypes, os, signal, sys; "
+                    f"ctypes.CDLL(None, use_errno=True).prctl({PR_SET_PDEATHSIG}, signal.SIGTERM, 0, 0, 0); "
+                    "os.getppid() == int(sys.argv[1]) or sys.exit(1); os.execv(sys.argv[2], sys.argv[2:])")
 
-    def preexec() -> None:
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-        if os.getppid() != parent_pid:      # the launcher died before prctl took effect
-            os._exit(1)
-    return preexec
+
+def with_parent_death_signal(argv, parent_pid: int) -> tuple[str, ...]:
+    """``argv`` run so that it gets SIGTERM when the process ``parent_pid`` (this one) dies."""
+    return (sys.executable, "-c", _DIE_WITH_PARENT, str(parent_pid), *argv)
 
 
 def process_state(pid: int) -> str:
@@ -184,9 +186,9 @@ class Launcher:
         """Start every node. PR_SET_PDEATHSIG follows the *thread* that forked: call it from the
         thread that supervises (as :meth:`run` does), not from a short-lived one."""
         for spec in self.specs:
-            proc = subprocess.Popen(spec.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True,
-                                    preexec_fn=_die_with_parent(os.getpid()))
+            argv = with_parent_death_signal(spec.argv, os.getpid())
+            proc = subprocess.Popen(argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True)
             self.echo(f"[launcher] started {spec.name} (pid {proc.pid})")
             child = _Child(spec, proc)
             child.reader = threading.Thread(target=self._read, args=(child,), daemon=True)
@@ -234,9 +236,10 @@ class Launcher:
         previous = self._install_signals()
         started = time.monotonic()
         try:
+            self.start()
+            # after the children: no middleware threads in this process while they fork
             if self.stall_timeout_s is not None and any(s.ends_run for s in self.specs):
                 self.heartbeat = StepHeartbeat(self.env).start()
-            self.start()
             message = ""
             code = 0
             while True:
