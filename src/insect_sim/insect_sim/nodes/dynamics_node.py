@@ -4,12 +4,17 @@ Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the 
 of step k; ``advance`` (the same function as the in-process coupled scheme,
 :func:`insect_sim.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
-kinematics and aero publishers, are there), stops after ``max_steps`` (if > 0), and reports a
-node that stops answering (no loads within ``step_timeout_s``) instead of waiting forever.
+kinematics and aero publishers, are there: the named nodes' endpoints, not counts), stops after
+``max_steps`` (if > 0), reports a node that stops answering (no loads within ``step_timeout_s``)
+instead of waiting forever, and ends a diverged run with one ERROR and exit code 5 (or, with
+``reset_on_divergence``, puts the state back on the orbit and goes on; docs/node_graph.md).
 
 Services: ``/insect/inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
 :mod:`insect_sim.disturbance_requests`; a rejected call changes nothing and says why) and
-``/insect/reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step).
+``/insect/reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step), both
+with the keep-all ``SERVICE_QOS``; each request is answered when received (accepted into the
+pending schedule or rejected: the limits hold for the sum pending at a step), and its
+DisturbanceEvent is published when it takes effect.
 Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and TF
 (insect_msgs/TFMessage on /tf), every ``standard_topics_every_n_steps`` steps (the aero node
 publishes the WrenchStamped every step).
