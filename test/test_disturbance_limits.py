@@ -50,17 +50,20 @@ def test_opposite_steps_cancel_and_a_reset_starts_the_sum_again(system):
 
 
 def test_the_resulting_deviation_is_limited_too(system):
-    # already 0.04 off the orbit: a further 0.02 would leave the linear range, a reset would not
-    accepted, messages = _accept_all(system, [(["du_nd"], [0.02])], deviation=(0.04, 0, 0, 0))
+    # already 0.09 off the orbit: a further 0.02 would leave the linear range (0.1), a reset would not
+    accepted, messages = _accept_all(system, [(["du_nd"], [0.02])], deviation=(0.09, 0, 0, 0))
     assert accepted == 0 and any("deviation from the orbit at step 100" in m for m in messages)
-    accepted, _ = _accept_all(system, [(["reset_to_trim", "du_nd"], [1, 0.02])], deviation=(0.04, 0, 0, 0))
+    accepted, _ = _accept_all(system, [(["reset_to_trim", "du_nd"], [1, 0.02])], deviation=(0.09, 0, 0, 0))
+    assert accepted == 1
+    # a full-size step from a state a rounding error off the orbit is accepted
+    accepted, _ = _accept_all(system, [(["du_nd"], [0.05])], deviation=(1e-12, 0, 0, 0))
     assert accepted == 1
     # changes at earlier steps add up in the deviation at later ones
     schedule = {}
-    for step in (10, 20):
-        req = parse_request(["dw_nd"], [0.03], DisturbanceLimits(), system, step * system.dt_s)
-        if step == 20:
-            with pytest.raises(DisturbanceRejected, match="deviation from the orbit at step 20"):
+    for step in (10, 20, 30):
+        req = parse_request(["dw_nd"], [0.05], DisturbanceLimits(), system, step * system.dt_s)
+        if step == 30:
+            with pytest.raises(DisturbanceRejected, match="deviation from the orbit at step 30"):
                 check_schedule(schedule, step, req, np.zeros(4), DisturbanceLimits())
         else:
             check_schedule(schedule, step, req, np.zeros(4), DisturbanceLimits())

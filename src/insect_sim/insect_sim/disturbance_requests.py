@@ -24,9 +24,10 @@ through the body + wing mass matrix), must stay inside the linear range set by
 says why; nothing is changed.
 
 The limits hold in total, not only per request (:func:`check_schedule`): the changes due at one
-step add up, and the deviation from the orbit they lead to - the deviation when the request
-arrives plus every change pending up to that step (a reset puts it back to zero) - must stay
-inside the same limits, at the request's step and at every later pending step. The growth of the
+step add up and must stay inside :class:`DisturbanceLimits`, and the deviation from the orbit
+they lead to - the deviation when the request arrives plus every change pending up to that step
+(a reset puts it back to zero) - must stay inside the linear range of the run status
+(:data:`LINEAR_RANGE`: 0.1, 0.1, 0.1 U/c, 0.3 rad), at the request's step and at every later pending step. The growth of the
 deviation between now and the step is not known in advance and is not counted. ``at_step`` is
 bounded (:func:`check_at_step`): not in the past, not after ``max_steps`` of a bounded run, and
 at most :data:`SCHEDULE_HORIZON_STEPS` ahead; at most :data:`MAX_PENDING` requests wait at once.
@@ -40,6 +41,7 @@ import numpy as np
 
 from .disturbances import DISTURBANCE_NAMES, DisturbanceError, apply_disturbance, check_disturbance
 from .dynamics import BodyWingSystem
+from .responses import DEFAULT_LIMITS as STATUS_LIMITS
 
 #: every name a request may carry, in the documented order
 REQUEST_FIELDS = DISTURBANCE_NAMES + ("reset_to_trim",)
@@ -121,11 +123,12 @@ def _bounds(limits: DisturbanceLimits) -> np.ndarray:
     return np.array([limits.velocity_nd, limits.velocity_nd, limits.rate_nd, limits.pitch_rad])
 
 
-def _check_limits(change_nd: np.ndarray, limits: DisturbanceLimits, context: str) -> None:
+def _check_limits(change_nd: np.ndarray, limits: DisturbanceLimits, context: str,
+                  source: str = _LIMIT_PARAMETERS) -> None:
     for label, size, limit in zip(_LABELS, np.abs(change_nd), _bounds(limits)):
         if size > limit:
             raise DisturbanceRejected(f"{label} = {size:.3g}{context} exceeds the linear-range limit {limit:g} "
-                                      + _LIMIT_PARAMETERS)
+                                      + source)
 
 
 def check_at_step(at_step: int, next_step: int, max_steps: int) -> None:
@@ -140,12 +143,19 @@ def check_at_step(at_step: int, next_step: int, max_steps: int) -> None:
                                   f"next step {next_step}")
 
 
+#: the deviation a schedule may lead to: the linear range of the run status (insect_sim.responses;
+#: beyond it the status turns "nonlinear"), wider than a disturbance's own limits so that a
+#: full-size disturbance is still accepted from a state a rounding error off the orbit
+LINEAR_RANGE = DisturbanceLimits(STATUS_LIMITS.linear_velocity_nd, STATUS_LIMITS.linear_rate_nd,
+                                 STATUS_LIMITS.linear_theta_rad)
+
+
 def check_schedule(schedule: dict, at_step: int, request: DisturbanceRequest, deviation_nd,
-                   limits: DisturbanceLimits) -> None:
+                   limits: DisturbanceLimits, linear_range: DisturbanceLimits = LINEAR_RANGE) -> None:
     """Raise :class:`DisturbanceRejected` if ``request`` added at ``at_step`` to ``schedule``
     ({step: [DisturbanceRequest, ...]} of the pending requests, in the order they apply) would
-    carry the sum of the changes due at a step, or the deviation from the orbit they lead to
-    (from ``deviation_nd`` now), beyond ``limits``."""
+    carry the sum of the changes due at a step beyond ``limits``, or the deviation from the orbit
+    they lead to (from ``deviation_nd`` now) beyond ``linear_range``."""
     if sum(len(v) for v in schedule.values()) >= MAX_PENDING:
         raise DisturbanceRejected(f"{MAX_PENDING} requests are already pending")
     deviation = np.array(deviation_nd, dtype=float).reshape(4)
@@ -159,8 +169,9 @@ def check_schedule(schedule: dict, at_step: int, request: DisturbanceRequest, de
         if step < at_step:
             continue
         _check_limits(step_sum, limits, f" (sum of the {len(after)} requests due at step {step})")
-        _check_limits(deviation, limits, f" (deviation from the orbit at step {step}: the deviation now "
-                                         "plus the changes pending up to that step)")
+        _check_limits(deviation, linear_range, f" (deviation from the orbit at step {step}: the deviation "
+                                               "now plus the changes pending up to that step)",
+                      "(the linear range of the run status, insect_sim.responses)")
 
 
 def apply_request(system: BodyWingSystem, state, t_s: float, request: DisturbanceRequest,
