@@ -73,7 +73,7 @@ def _bag_steps(path, topic=TOPIC_STATE):
 
 
 def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_accepted(child_process, wait_until):
-    at_step, steps = 40 * SPW, 42 * SPW
+    at_step, steps = 200 * SPW, 202 * SPW
     launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", str(steps // SPW))
     events = child_process(BURST, "events", "--until-step", str(steps))
     events.wait_for_line("ready", 60)

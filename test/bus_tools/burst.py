@@ -79,10 +79,13 @@ def _events(args) -> int:
 
     def on_state(msg):
         last[0] = msg.step_index
-    node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, on_event, LOCKSTEP_QOS)
-    node.create_subscription(BodyState, TOPIC_STATE, on_state, LOCKSTEP_QOS)
+    subs = [node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, on_event, LOCKSTEP_QOS),
+            node.create_subscription(BodyState, TOPIC_STATE, on_state, LOCKSTEP_QOS)]
     executor = EventsExecutor()
     executor.add_node(node)
+    # ready only once matched with the dynamics node's writers: no event can pass by unseen
+    while not all(sub.get_publisher_count() >= 1 for sub in subs):
+        executor.spin_once(timeout_sec=0.05)
     print("ready", flush=True)
     while last[0] < args.until_step:
         executor.spin_once(timeout_sec=0.05)
