@@ -145,3 +145,79 @@ def test_smoke_run_through_ros2_run_path(ros_env):
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary['ok'] and summary['echoed'] == 20 and summary['rmw'] == 'rmw_fastrtps_cpp'
     assert summary['domain_id'] == int(ros_env['ROS_DOMAIN_ID'])
+
+
+def _ament_layout():
+    """scripts/ament_layout.py as a module (the set-up's own reading of data_files)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('ament_layout', REPO / 'scripts' / 'ament_layout.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_every_data_file_is_installed(package):
+    """Each data_files entry of setup.py is in the venv, with the source's content (ament_python
+    packages install launch/, config/, the index marker and package.xml this way)."""
+    entries = _ament_layout().data_files(REPO / 'src' / package)
+    assert entries, f'{package}: setup.py declares no data_files'
+    for directory, files in entries:
+        for name in files:
+            installed = VENV / directory / Path(name).name
+            assert installed.is_file(), installed
+            assert installed.read_bytes() == (REPO / 'src' / package / name).read_bytes(), installed
+
+
+def test_launch_and_parameter_files_are_in_the_share_directory():
+    """Where `ros2 launch insect_sim hover.launch.py` and the documented `--params-file` look."""
+    from ament_index_python.packages import get_package_share_directory
+    share = Path(get_package_share_directory('insect_sim'))
+    assert (share / 'launch' / 'hover.launch.py').is_file()
+    params = share / 'config' / 'hover.yaml'
+    import yaml
+    assert yaml.safe_load(params.read_text())['/**']['ros__parameters']['insect'] == 'hoverfly'
+    for pattern in ('launch/*.launch.py', 'config/*.yaml'):
+        assert ({p.name for p in (REPO / 'src' / 'insect_sim').glob(pattern)}
+                == {p.name for p in share.glob(pattern)}), pattern
+
+
+def test_data_files_install_removes_stale_files(tmp_path):
+    """A launch file removed from the package leaves the share directory at the next set-up;
+    the data files land where setup.py says."""
+    layout = _ament_layout()
+    stale = tmp_path / 'share' / 'insect_sim' / 'launch' / 'old.launch.py'
+    stale.parent.mkdir(parents=True)
+    stale.write_text('# removed from the package\n')
+    (tmp_path / 'share' / 'insect_sim' / 'empty_dir').mkdir()
+    installed = layout.install_data_files(tmp_path, REPO / 'src' / 'insect_sim')
+    assert not stale.exists() and not (tmp_path / 'share' / 'insect_sim' / 'empty_dir').exists()
+    assert (tmp_path / 'share' / 'insect_sim' / 'launch' / 'hover.launch.py').is_file()
+    assert (tmp_path / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'insect_sim').is_file()
+    assert {p.relative_to(tmp_path).as_posix() for p in installed} >= {
+        'share/insect_sim/package.xml', 'share/insect_sim/config/hover.yaml'}
+
+
+def test_data_files_outside_the_prefix_are_refused(tmp_path):
+    package = tmp_path / 'pkg'
+    package.mkdir()
+    (package / 'package.xml').write_text('<package format="3"><name>pkg</name></package>')
+    (package / 'setup.py').write_text(
+        "from setuptools import setup\nsetup(name='pkg', data_files=[('../etc', ['package.xml'])])\n")
+    with pytest.raises(SystemExit, match="not relative to the prefix"):
+        _ament_layout().install_data_files(tmp_path / 'prefix', package)
+
+
+def test_tf2_msgs_is_the_standard_definition():
+    """tf2_msgs/msg/TFMessage: from a ROS install, or built from vendor/tf2_msgs with the
+    definition of ros2/geometry2 (one field, the same type name)."""
+    from ament_index_python.packages import get_package_share_directory
+    from tf2_msgs.msg import TFMessage
+    assert TFMessage.get_fields_and_field_types() == {'transforms': 'sequence<geometry_msgs/TransformStamped>'}
+    installed = Path(get_package_share_directory('tf2_msgs')) / 'msg' / 'TFMessage.msg'
+    fields = [line.split('#', 1)[0].strip() for line in installed.read_text().splitlines()]
+    assert [f for f in fields if f] == ['geometry_msgs/TransformStamped[] transforms']
+    assert (REPO / 'vendor' / 'tf2_msgs' / 'msg' / 'TFMessage.msg').read_text() == \
+        'geometry_msgs/TransformStamped[] transforms\n'
+    # colcon must never build the partial copy over a ROS install's real package
+    assert (REPO / 'vendor' / 'COLCON_IGNORE').is_file()

@@ -1,7 +1,11 @@
 """ROS 2 launch file of the hover graph, for users with a full ROS 2 installation
 (`ros2 launch insect_sim hover.launch.py insect:=hoverfly`). Here, where `launch` is not
-installable, `insect-hover launch` does the same job (docs/node_graph.md); this file is not
-exercised by the tests for that reason.
+installable, `insect-hover launch` does the same job (docs/node_graph.md).
+
+Kept to the launch API of every supported release (Jazzy's launch 3.4 and Kilted's 3.8/3.9): in
+particular no list as a path component of PathJoinSubstitution (launch >= 3.8 only).
+test/test_launch_file.py checks the calls against that allow-list and runs the file where the
+launch tools are installed.
 """
 
 from launch import LaunchDescription
