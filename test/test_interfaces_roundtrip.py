@@ -19,7 +19,7 @@ import pytest
 PACKAGE = 'insect_msgs'
 EXPECTED_MESSAGES = {
     'AeroLoads', 'BodyState', 'DisturbanceEvent', 'Eigenmode', 'LoadComponents',
-    'StabilityReport', 'TFMessage', 'WingKinematics', 'WingLoads', 'WingState',
+    'StabilityReport', 'WingKinematics', 'WingLoads', 'WingState',
 }
 SERVICE = '/roundtrip/inject_disturbance'
 TIMEOUT_S = 600.0     # a hang guard, never a speed requirement
@@ -254,7 +254,6 @@ def test_every_message_and_the_service_round_trip(ros_context, echo_server, wait
         assert differences(sent[name], received[name][0]) == [], name
     # The nested layouts really were exercised.
     assert len(received['StabilityReport'][0].modes) == 3
-    assert len(received['TFMessage'][0].transforms) == 3
     assert received['AeroLoads'][0].left.added_mass.moment_nm.y == \
         sent['AeroLoads'].left.added_mass.moment_nm.y
 

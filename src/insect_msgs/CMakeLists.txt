@@ -18,7 +18,6 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DisturbanceEvent.msg"
   "msg/Eigenmode.msg"
   "msg/StabilityReport.msg"
-  "msg/TFMessage.msg"
   "srv/InjectDisturbance.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )

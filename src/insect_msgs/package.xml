@@ -5,8 +5,7 @@
   <version>0.1.0</version>
   <description>
     Messages and services of the hovering-insect flight simulator: wing kinematics, aerodynamic
-    loads, body state, disturbance events and injection, eigenmodes and stability reports, and a
-    TFMessage with the layout of tf2_msgs/TFMessage (tf2_msgs is not available as a wheel).
+    loads, body state, disturbance events and injection, eigenmodes and stability reports.
   </description>
   <maintainer email="insect-hover@example.org">insect-hover team</maintainer>
   <license>Apache-2.0</license>

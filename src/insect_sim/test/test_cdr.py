@@ -11,9 +11,10 @@ from rosidl_parser.definition import (AbstractNestedType, AbstractString, Array,
 from insect_sim.graph.cdr import CdrLayoutError, _message_class, canonical_cdr
 
 TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "DisturbanceEvent", "Eigenmode",
-                                          "LoadComponents", "StabilityReport", "TFMessage",
+                                          "LoadComponents", "StabilityReport",
                                           "WingKinematics", "WingLoads", "WingState")]
-TYPES += [("nav_msgs.msg", "Odometry"), ("geometry_msgs.msg", "WrenchStamped"),
+TYPES += [("tf2_msgs.msg", "TFMessage"), ("nav_msgs.msg", "Odometry"),
+          ("geometry_msgs.msg", "WrenchStamped"),
           ("rosgraph_msgs.msg", "Clock"), ("std_msgs.msg", "Float64MultiArray"),
           ("std_msgs.msg", "String"), ("geometry_msgs.msg", "PolygonStamped")]
 

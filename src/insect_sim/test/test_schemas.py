@@ -116,3 +116,24 @@ def test_qos_metadata_round_trip_and_policies():
                                                               'transient_local')
     with pytest.raises(ValueError, match='reliability'):
         profiles_from_yaml('- {reliability: sometimes}')
+
+
+def test_stamp_of_a_tf_message_is_its_first_transforms():
+    """tf2_msgs/TFMessage has no header of its own: the recorder logs it at its first transform's
+    stamp (deterministic), not at the latest /clock it happened to have received."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import serialize_message
+    from tf2_msgs.msg import TFMessage
+
+    from insect_sim.nodes.recorder_node import cdr_stamp_ns
+    assert schemas.stamp_in_first_element('tf2_msgs/msg/TFMessage')
+    assert not schemas.stamp_at_start('tf2_msgs/msg/TFMessage')
+    assert not schemas.stamp_in_first_element('geometry_msgs/msg/WrenchStamped')
+    assert not schemas.stamp_in_first_element('std_msgs/msg/Float64MultiArray')
+    first, second = TransformStamped(), TransformStamped()
+    first.header.stamp.sec, first.header.stamp.nanosec = 3, 250_000_000
+    first.header.frame_id, first.child_frame_id = 'base_link', 'right_wing_root'
+    second.header.stamp.sec = 9
+    data = serialize_message(TFMessage(transforms=[first, second]))
+    assert cdr_stamp_ns(data, in_first_element=True) == 3_250_000_000
+    assert cdr_stamp_ns(serialize_message(TFMessage()), in_first_element=True) is None

@@ -16,8 +16,9 @@ with the keep-all ``SERVICE_QOS``; each request is answered when received (accep
 pending schedule or rejected: the limits hold for the sum pending at a step), and its
 DisturbanceEvent is published when it takes effect.
 Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and TF
-(insect_msgs/TFMessage on /tf), every ``standard_topics_every_n_steps`` steps (the aero node
-publishes the WrenchStamped every step).
+(tf2_msgs/TFMessage on /tf: odom -> base_link; the kinematics node publishes the wing frames),
+every ``standard_topics_every_n_steps`` steps (the aero node publishes the WrenchStamped every
+step).
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS
                                        TOPIC_WRENCH)
 from insect_sim.graph.endpoints import parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
-from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
+from insect_msgs.msg import BodyState, DisturbanceEvent
+from tf2_msgs.msg import TFMessage
 from insect_msgs.srv import InjectDisturbance
 
 from insect_sim.dynamics.disturbance_requests import (DisturbanceLimits, DisturbanceRequest, apply_request,
@@ -51,6 +53,7 @@ from insect_sim.dynamics.disturbances import DisturbanceError
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.stepper import AeroSample, advance
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
+from insect_sim.graph.frames import FRAME_BASE, FRAME_ODOM
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
 from insect_sim.graph.sim_setup import declare_simulation_parameters
 
@@ -325,13 +328,13 @@ class DynamicsNode(Node):
     def _publish_standard(self, stamp, y) -> None:
         odom = Odometry()
         odom.header.stamp = stamp
-        odom.header.frame_id = "odom"
-        odom.child_frame_id = "base_link"
+        odom.header.frame_id = FRAME_ODOM
+        odom.child_frame_id = FRAME_BASE
         fill_odometry(odom, y)
         self._pub_odom.publish(odom)
         tf = TransformStamped()
         tf.header = odom.header
-        tf.child_frame_id = "base_link"
+        tf.child_frame_id = FRAME_BASE
         tf.transform.translation.x = odom.pose.pose.position.x
         tf.transform.translation.z = odom.pose.pose.position.z
         tf.transform.rotation = odom.pose.pose.orientation

@@ -10,8 +10,8 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   channel metadata.
 - ``log_time`` (and ``publish_time``) is simulated time in integer ns: the header stamp of a
   message that starts with a ``std_msgs/Header`` (read from the CDR bytes; ``/clock``: its
-  value, zero included: step 0 is stamped 0), else (no header) the latest ``/clock`` received,
-  0 before the first.
+  value, zero included: step 0 is stamped 0; a ``tf2_msgs/TFMessage``: its first transform's),
+  else (no header) the latest ``/clock`` received, 0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
 - SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.25 s: a graph that is
@@ -70,6 +70,8 @@ class _Topic:
     name: str
     type_name: str
     stamp_at_start: bool
+    #: a leading sequence of stamped elements (tf2_msgs/TFMessage): the first element's stamp
+    stamp_in_first_element: bool = False
     count: int = 0
 
 
@@ -118,16 +120,22 @@ def message_class(type_name: str):
     return getattr(module, t.name)
 
 
-def cdr_stamp_ns(data: bytes) -> int | None:
-    """The builtin_interfaces/Time at the start of a CDR payload (a Header's stamp, a Clock)."""
-    if len(data) < 12:
+def cdr_stamp_ns(data: bytes, in_first_element: bool = False) -> int | None:
+    """The builtin_interfaces/Time at the start of a CDR payload (a Header's stamp, a Clock), or
+    with ``in_first_element`` that of the first element of a leading sequence (a TFMessage's first
+    transform); None if there is none."""
+    offset = 8 if in_first_element else 4
+    if len(data) < offset + 8:
         return None
     order = '<' if data[1] & 1 else '>'
-    sec, nanosec = _UNPACK_STAMP[order](data, 4)
+    if in_first_element and _UNPACK_COUNT[order](data, 4)[0] == 0:
+        return None
+    sec, nanosec = _UNPACK_STAMP[order](data, offset)
     return sec * 1_000_000_000 + nanosec
 
 
 _UNPACK_STAMP = {'<': struct.Struct('<iI').unpack_from, '>': struct.Struct('>iI').unpack_from}
+_UNPACK_COUNT = {'<': struct.Struct('<I').unpack_from, '>': struct.Struct('>I').unpack_from}
 
 
 def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, discovery_period_s,
@@ -172,6 +180,7 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
                 cls = message_class(type_name)
                 definition = schemas.full_definition(type_name)
                 stamp_at_start = schemas.stamp_at_start(type_name)
+                stamp_in_element = schemas.stamp_in_first_element(type_name)
             except (ImportError, AttributeError, schemas.SchemaError) as error:
                 log(f'recorder: warning: not recording {topic} ({type_name}): {error}')
                 self.skipped.add(topic)
@@ -182,7 +191,7 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             if type_hash:
                 extra[bag_io.TYPE_HASH_METADATA_KEY] = type_hash
             writer.add_topic(topic, type_name, definition, profiles_to_yaml(offered), extra)
-            entry = _Topic(topic, type_name, stamp_at_start)
+            entry = _Topic(topic, type_name, stamp_at_start, stamp_in_element)
             self.topics[topic] = entry
             callback = self.on_clock if topic == TOPIC_CLOCK else self._on_message(entry)
             self.create_subscription(cls, topic, callback, rclpy_qos(recording_qos(offered)),
@@ -194,7 +203,9 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             name = entry.name
 
             def on_message(data: bytes) -> None:
-                stamp = cdr_stamp_ns(data) if entry.stamp_at_start else None
+                stamp = (cdr_stamp_ns(data) if entry.stamp_at_start else
+                         cdr_stamp_ns(data, in_first_element=True) if entry.stamp_in_first_element
+                         else None)
                 if stamp is None:  # no header: the latest /clock (a zero stamp is step 0's
                     stamp = self.clock_ns or 0   # time; which /clock came first is a race)
                 write(name, data, stamp, stamp)

@@ -152,14 +152,34 @@ def definition_names(definition: str) -> list[str]:
     return re.findall(r'^MSG:\s+(\S+)$', definition, flags=re.MULTILINE)
 
 
+def _first_field_type(type_name: TypeName) -> str | None:
+    for raw in msg_text(type_name).splitlines():
+        line = raw.split('#', 1)[0].strip()
+        if line and '=' not in line:
+            return line.split()[0]
+    return None
+
+
+_STAMP_TYPES = ('std_msgs/Header', 'Header', 'builtin_interfaces/Time')
+
+
 def stamp_at_start(type_text: str) -> bool:
     """Whether the first field of the type is a ``std_msgs/Header`` or a
     ``builtin_interfaces/Time`` (e.g. rosgraph_msgs/Clock), so that a stamp sits at a fixed
     place, right after the 4-byte encapsulation header, at the start of the CDR payload."""
+    return _first_field_type(TypeName.parse(type_text)) in _STAMP_TYPES
+
+
+def stamp_in_first_element(type_text: str) -> bool:
+    """Whether the first field is an unbounded sequence of a type that starts with a stamp (e.g.
+    tf2_msgs/TFMessage: ``geometry_msgs/TransformStamped[] transforms``): the first element's
+    stamp then sits right after the sequence length (CDR offset 8) when the sequence is not empty."""
     type_name = TypeName.parse(type_text)
-    for raw in msg_text(type_name).splitlines():
-        line = raw.split('#', 1)[0].strip()
-        if line and '=' not in line:
-            first = line.split()[0]
-            return first in ('std_msgs/Header', 'Header', 'builtin_interfaces/Time')
-    return False
+    first = _first_field_type(type_name)
+    if first is None or not first.endswith('[]'):
+        return False
+    base = first[:-2]
+    if base in PRIMITIVE_TYPES:
+        return False
+    element = TypeName.parse(base) if '/' in base else TypeName(type_name.package, base)
+    return _first_field_type(element) in _STAMP_TYPES

@@ -1,0 +1,103 @@
+"""The tf frame tree of the insect, in REP 103 axes (docs/interfaces.md, "Frames"):
+
+    odom -> base_link                  body pose (dynamics node, /tf)
+    base_link -> <side>_wing_root      wing hinge, fixed (kinematics node, /tf_static)
+    <side>_wing_root -> <side>_wing    stroke, deviation and pitch rotations (kinematics node, /tf)
+
+Wing frame axes (both sides): x from root to tip (the span), y from trailing to leading edge (the
+chord), z = x × y (for the right wing the upper-surface normal, for the mirrored left wing the
+lower-surface one). The vectors are those of :func:`insect_aero.wing_frames.wing_frames`, the one
+wing geometry of the loads, so the frames show the wings the aerodynamics sees. The wing root has
+the orientation of the wing at zero stroke, deviation and pitch in the stroke plane (which is
+pitched by the stroke-plane angle beta), so the root -> wing rotation is the flapping alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from insect_aero.kinematics import WingAngles
+from insect_aero.planform import hinge_position_m
+from insect_aero.wing_frames import wing_frames
+
+FRAME_ODOM = "odom"
+FRAME_BASE = "base_link"
+WING_SIDES = ("right", "left")
+#: paper body axes (x fwd, y right, z down) -> REP 103 base_link (x fwd, y left, z up)
+PAPER_TO_ROS = np.diag([1.0, -1.0, -1.0])
+#: the left wing is the mirror image of the right one in the body's x-z plane
+_MIRROR_Y = np.array([1.0, -1.0, 1.0])
+_ZERO_ANGLES = WingAngles(*(np.zeros(1) for _ in range(10)))
+
+
+def wing_root_frame(side: str) -> str:
+    return f"{side}_wing_root"
+
+
+def wing_frame(side: str) -> str:
+    return f"{side}_wing"
+
+
+def _stroke_plane_to_body(beta_rad: float) -> np.ndarray:
+    """Rotation of stroke-plane axes into paper body axes (insect_aero.wing_frames)."""
+    cb, sb = math.cos(beta_rad), math.sin(beta_rad)
+    return np.array([[cb, 0.0, -sb], [0.0, 1.0, 0.0], [sb, 0.0, cb]])
+
+
+def wing_axes(angles: WingAngles, side: str) -> np.ndarray:
+    """3x3 matrix whose columns are the wing frame's x, y, z in stroke-plane axes (sample 0)."""
+    f = wing_frames(angles, 0.0)
+    span, chord = f.e_span[0], f.e_chord[0]
+    if side == "left":
+        span, chord = span * _MIRROR_Y, chord * _MIRROR_Y
+    elif side != "right":
+        raise ValueError(f"wing side {side!r} is not one of {WING_SIDES}")
+    return np.column_stack([span, chord, np.cross(span, chord)])
+
+
+def quaternion_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation matrix, w >= 0 (Shepperd's method: the largest of the four
+    candidates is computed from the diagonal, the others from it, for accuracy)."""
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    candidates = (trace, r[0, 0], r[1, 1], r[2, 2])
+    i = int(np.argmax(candidates))
+    if i == 0:
+        w = 0.5 * math.sqrt(1.0 + trace)
+        x, y, z = (r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w), (r[1, 0] - r[0, 1]) / (4 * w)
+    elif i == 1:
+        x = 0.5 * math.sqrt(1.0 + 2 * r[0, 0] - trace)
+        w, y, z = (r[2, 1] - r[1, 2]) / (4 * x), (r[0, 1] + r[1, 0]) / (4 * x), (r[0, 2] + r[2, 0]) / (4 * x)
+    elif i == 2:
+        y = 0.5 * math.sqrt(1.0 + 2 * r[1, 1] - trace)
+        w, x, z = (r[0, 2] - r[2, 0]) / (4 * y), (r[0, 1] + r[1, 0]) / (4 * y), (r[1, 2] + r[2, 1]) / (4 * y)
+    else:
+        z = 0.5 * math.sqrt(1.0 + 2 * r[2, 2] - trace)
+        w, x, y = (r[1, 0] - r[0, 1]) / (4 * z), (r[0, 2] + r[2, 0]) / (4 * z), (r[1, 2] + r[2, 1]) / (4 * z)
+    sign = -1.0 if w < 0 else 1.0
+    return (sign * float(x), sign * float(y), sign * float(z), sign * float(w))
+
+
+def wing_root_pose(insect, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """(translation (3,), rotation 3x3) of <side>_wing_root in base_link, REP 103."""
+    rotation = PAPER_TO_ROS @ _stroke_plane_to_body(insect.stroke_plane_angle_rad) @ wing_axes(_ZERO_ANGLES, side)
+    # both hinges on the plane of symmetry (insect_aero.planform.hinge_position_m)
+    hinge = hinge_position_m(insect) * (_MIRROR_Y if side == "left" else 1.0)
+    return PAPER_TO_ROS @ hinge, rotation
+
+
+def wing_rotation(angles: WingAngles, side: str) -> np.ndarray:
+    """Rotation of <side>_wing in <side>_wing_root (the flapping): W0^T W."""
+    return wing_axes(_ZERO_ANGLES, side).T @ wing_axes(angles, side)
+
+
+def fill_transform(tf, parent: str, child: str, translation, rotation: np.ndarray, stamp) -> None:
+    """Write one geometry_msgs/TransformStamped."""
+    tf.header.stamp = stamp
+    tf.header.frame_id = parent
+    tf.child_frame_id = child
+    tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = (
+        float(v) for v in translation)
+    q = quaternion_from_matrix(rotation)
+    tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z, tf.transform.rotation.w = q
