@@ -453,8 +453,6 @@ add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance
 add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
                                        """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
     r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
-add('node-kinematics-tf-every-negative', ('kinematics_node', '--ros-args', '-p', 'standard_topics_every_n_steps:=-1'),
-    r'ERROR.*parameter standard_topics_every_n_steps: ', how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),

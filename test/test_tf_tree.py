@@ -1,6 +1,6 @@
 """The frame tree on the real bus: a subscriber with the standard tf2_msgs/msg/TFMessage type on
 /tf and /tf_static (the QoS tf2_ros listeners use) receives odom -> base_link -> <side>_wing_root
--> <side>_wing from the running graph, every n-th step, with the standard type hash.
+-> <side>_wing from the running graph, every n-th step; the type has the standard hash.
 
 The run ends on its own after a fixed number of steps; the deadlines are hang guards only.
 """
@@ -25,15 +25,13 @@ STANDARD_TFMESSAGE_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cb
 
 
 def _specs():
-    """The graph, with the probe's /tf reader among the named subscribers that the kinematics and
-    dynamics nodes wait for (so it gets every message from the first step)."""
+    """The graph, with the probe's /tf reader among the named subscribers that the dynamics node
+    waits for (so it gets every message from the first step)."""
     specs = hover_graph("hoverfly", SPW, STEPS, estimator=False, step_timeout_s=HANG_GUARD_S)
     out = []
     for s in specs:
         extra = ()
-        if s.name == "wing_kinematics":
-            extra = ros_param("required_subscribers", ["/insect/wing_kinematics=aero", f"{TOPIC_TF}={PROBE}"])
-        elif s.name == "dynamics":
+        if s.name == "dynamics":
             extra = (*ros_param("required_subscribers", ["/insect/body_state=aero", "/clock=wing_kinematics",
                                                          f"{TOPIC_TF}={PROBE}"]),
                      *ros_param("startup_timeout_s", HANG_GUARD_S),
@@ -72,7 +70,7 @@ def test_tf_tree_on_the_bus(ros_env, ros_context):
         # the run ends by itself after STEPS; the timeout is a hang guard
         result = launcher.run(timeout_s=3 * HANG_GUARD_S)
         assert result.exit_code == 0, result.message
-        expected = 2 * (STEPS // EVERY + 1)       # dynamics (body) and kinematics (wings), each n-th step
+        expected = STEPS // EVERY + 1       # the body and both wings in one message, each n-th step
         deadline = time.monotonic() + HANG_GUARD_S
         while len(dynamic) < expected and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -88,8 +86,9 @@ def test_tf_tree_on_the_bus(ros_env, ros_context):
     assert all(t.header.frame_id == FRAME_BASE for t in hinges.values())
     assert hinges["right_wing_root"].transform.translation.z > 0      # the hinge is above the CoM
 
-    # /tf: each n-th step, the body and both wings, stamped in simulated time
+    # /tf: each n-th step, the body and both wings in one message, stamped in simulated time
     assert len(dynamic) == expected
+    assert all(len(msg.transforms) == 3 for msg in dynamic)
     parent_of, stamps = {}, {}
     for msg in dynamic:
         for t in msg.transforms:
@@ -97,7 +96,8 @@ def test_tf_tree_on_the_bus(ros_env, ros_context):
             stamps.setdefault(t.child_frame_id, []).append(t.header.stamp.sec * 10**9 + t.header.stamp.nanosec)
     assert parent_of == {FRAME_BASE: {FRAME_ODOM}, **{wing_frame(s): {wing_root_frame(s)} for s in WING_SIDES}}
     assert len(stamps[FRAME_BASE]) == len(stamps["right_wing"]) == STEPS // EVERY + 1
-    assert sorted(stamps["right_wing"]) == sorted(stamps[FRAME_BASE]) == stamps[FRAME_BASE]
+    dt_ns = [b - a for a, b in zip(stamps[FRAME_BASE], stamps[FRAME_BASE][1:])]
+    assert stamps["right_wing"] == stamps["left_wing"] == stamps[FRAME_BASE] and len(set(dt_ns)) <= 2
     # the complete tree: every frame reaches odom
     parent = {child: next(iter(p)) for child, p in parent_of.items()}
     parent.update({child: t.header.frame_id for child, t in hinges.items()})

@@ -12,7 +12,6 @@ wing_kinematics:
     load_mode: midpoint
     lead_steps: 2
     min_subscribers: 1
-    standard_topics_every_n_steps: 4
 aero:
   ros__parameters:
     min_subscribers: 1

@@ -78,3 +78,18 @@ def test_quaternion_from_matrix_round_trip():
     for angle in (0.0, math.pi):               # the w = 0 and identity corners
         r = np.array([[1, 0, 0], [0, math.cos(angle), -math.sin(angle)], [0, math.sin(angle), math.cos(angle)]])
         np.testing.assert_allclose(_matrix_from_quaternion(*quaternion_from_matrix(r)), r, atol=1e-12)
+
+
+def test_flap_cache_is_the_direct_computation():
+    """The dynamics node's per-phase cache gives the rotation of the step's own time t_k."""
+    from insect_aero.kinematics import wing_angles
+    from insect_sim.graph.frames import WingFlapCache
+    from insect_sim.graph.sim_setup import build_setup
+    system = build_setup("hoverfly", 16, "midpoint").system
+    cache = WingFlapCache(system)
+    for step in (0, 5, 16 + 5, 3 * 16 + 11):
+        t_reduced = (step % 16) * system.dt_s
+        angles = wing_angles(system.kinematics, t_reduced)
+        for side in WING_SIDES:
+            assert cache.quaternions(step)[side] == quaternion_from_matrix(wing_rotation(angles, side))
+    assert cache.quaternions(5) is cache.quaternions(21)

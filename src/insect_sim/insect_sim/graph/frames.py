@@ -1,8 +1,12 @@
 """The tf frame tree of the insect, in REP 103 axes (docs/interfaces.md, "Frames"):
 
-    odom -> base_link                  body pose (dynamics node, /tf)
-    base_link -> <side>_wing_root      wing hinge, fixed (kinematics node, /tf_static)
-    <side>_wing_root -> <side>_wing    stroke, deviation and pitch rotations (kinematics node, /tf)
+    odom -> base_link                  body pose (/tf)
+    base_link -> <side>_wing_root      wing hinge, fixed (/tf_static)
+    <side>_wing_root -> <side>_wing    stroke, deviation and pitch rotations (/tf)
+
+all published by the dynamics node, the body and both wings of a step in one TFMessage (two
+publishers of /tf would interleave their messages of a step in an order that differs from run
+to run, and so would a recording).
 
 Wing frame axes (both sides): x from root to tip (the span), y from trailing to leading edge (the
 chord), z = x × y (for the right wing the upper-surface normal, for the mirrored left wing the
@@ -101,3 +105,24 @@ def fill_transform(tf, parent: str, child: str, translation, rotation: np.ndarra
         float(v) for v in translation)
     q = quaternion_from_matrix(rotation)
     tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z, tf.transform.rotation.w = q
+
+
+class WingFlapCache:
+    """Quaternions of root -> wing for both wings at step k's time t_k. The kinematics are
+    sampled at the time reduced to the first wingbeat (insect_sim.dynamics.stepper.kinematics_time_s,
+    as every sample of the graph), so a phase repeats the same floats: each phase is computed once
+    and the step's transforms cost a lookup."""
+
+    def __init__(self, system):
+        self._system = system
+        self._by_phase: dict[int, dict[str, tuple[float, float, float, float]]] = {}
+
+    def quaternions(self, step: int) -> dict[str, tuple[float, float, float, float]]:
+        from insect_aero.kinematics import wing_angles
+        from insect_sim.dynamics.stepper import kinematics_time_s
+        phase = int(step) % self._system.steps_per_wingbeat
+        if phase not in self._by_phase:
+            angles = wing_angles(self._system.kinematics, kinematics_time_s(self._system, phase, "step"))
+            self._by_phase[phase] = {side: quaternion_from_matrix(wing_rotation(angles, side))
+                                     for side in WING_SIDES}
+        return self._by_phase[phase]

@@ -363,13 +363,12 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ()),
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_TF, TOPIC_WRENCH
+    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
-    # the recorder also reads the wing frames on /tf from the first step (a deterministic bag)
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
                                              "required_subscribers": [
-            f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]] + [f"{TOPIC_TF}={n}" for n in recorder]})))
+            f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]})))
     specs.append(NodeSpec("aero", node_command(
         "insect_sim.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec, "required_subscribers": [
             f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]})))

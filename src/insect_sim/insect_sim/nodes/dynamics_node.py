@@ -15,10 +15,11 @@ Services: ``/insect/inject_disturbance`` (insect_msgs/InjectDisturbance, validat
 with the keep-all ``SERVICE_QOS``; each request is answered when received (accepted into the
 pending schedule or rejected: the limits hold for the sum pending at a step), and its
 DisturbanceEvent is published when it takes effect.
-Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and TF
-(tf2_msgs/TFMessage on /tf: odom -> base_link; the kinematics node publishes the wing frames),
-every ``standard_topics_every_n_steps`` steps (the aero node publishes the WrenchStamped every
-step).
+Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and the
+frame tree on /tf (tf2_msgs/TFMessage: odom -> base_link and <side>_wing_root -> <side>_wing in
+one message), every ``standard_topics_every_n_steps`` steps, published after the step's /clock
+(while the aero node computes); the hinges base_link -> <side>_wing_root once on /tf_static
+(transient local). The aero node publishes the WrenchStamped every step.
 """
 
 from __future__ import annotations
@@ -38,9 +39,9 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_CLOCK,
+from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_CLOCK,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
-                                       TOPIC_WRENCH)
+                                       TOPIC_TF_STATIC, TOPIC_WRENCH)
 from insect_sim.graph.endpoints import parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent
@@ -53,7 +54,8 @@ from insect_sim.dynamics.disturbances import DisturbanceError
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.stepper import AeroSample, advance
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
-from insect_sim.graph.frames import FRAME_BASE, FRAME_ODOM
+from insect_sim.graph.frames import (FRAME_BASE, FRAME_ODOM, WING_SIDES, WingFlapCache, fill_transform, wing_frame,
+                                     wing_root_frame, wing_root_pose)
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
 from insect_sim.graph.sim_setup import declare_simulation_parameters
 
@@ -174,6 +176,9 @@ class DynamicsNode(Node):
         self._pub_events = self.create_publisher(DisturbanceEvent, TOPIC_EVENTS, LOCKSTEP_QOS)
         self._pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, LOCKSTEP_QOS)
         self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
+        self._pub_tf_static = self.create_publisher(TFMessage, TOPIC_TF_STATIC, LATCHED_QOS)
+        self._publish_wing_roots()
+        self._flap = WingFlapCache(s.system)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
         self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
         # keep-all on both sides: every request is taken and answered (a burst overwrites nothing)
@@ -338,7 +343,26 @@ class DynamicsNode(Node):
         tf.transform.translation.x = odom.pose.pose.position.x
         tf.transform.translation.z = odom.pose.pose.position.z
         tf.transform.rotation = odom.pose.pose.orientation
-        self._pub_tf.publish(TFMessage(transforms=[tf]))
+        transforms = [tf]
+        for side, q in self._flap.quaternions(self._k).items():
+            wing = TransformStamped()
+            wing.header.stamp = stamp
+            wing.header.frame_id = wing_root_frame(side)
+            wing.child_frame_id = wing_frame(side)
+            r = wing.transform.rotation
+            r.x, r.y, r.z, r.w = q
+            transforms.append(wing)
+        self._pub_tf.publish(TFMessage(transforms=transforms))
+
+    def _publish_wing_roots(self) -> None:
+        """The fixed hinge frames, once (transient local: a late subscriber gets them), stamp 0."""
+        msg = TFMessage()
+        for side in WING_SIDES:
+            tf = TransformStamped()
+            fill_transform(tf, FRAME_BASE, wing_root_frame(side), *wing_root_pose(self.setup.insect, side),
+                           stamp_from_seconds(0.0))
+            msg.transforms.append(tf)
+        self._pub_tf_static.publish(msg)
 
     def _on_loads(self, msg: WrenchStamped) -> None:
         if not self._started or self.finished.done():

@@ -7,12 +7,6 @@ k + lead (the first ``/clock``, from the dynamics node once the whole graph is m
 steps 0 .. lead). Content is a pure function of the step index
 (:func:`insect_aero.kinematics.wing_angles` at :func:`insect_sim.dynamics.stepper.kinematics_time_s`), so
 the pipelining changes timing, never values.
-
-The wing frames (tf2_msgs/TFMessage, REP 103; :mod:`insect_sim.graph.frames`): the hinges
-``base_link -> <side>_wing_root`` once on ``/tf_static`` (transient local, so a late subscriber
-gets them), and ``<side>_wing_root -> <side>_wing`` (stroke, deviation, pitch at the step's time
-t_k) on ``/tf`` every ``standard_topics_every_n_steps`` steps, published with the lead steps (a
-pure function of k, ahead of ``/clock``, off the lock-step's critical path).
 """
 
 from __future__ import annotations
@@ -23,15 +17,10 @@ import numpy as np
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
-from geometry_msgs.msg import TransformStamped
 from rosgraph_msgs.msg import Clock
-from tf2_msgs.msg import TFMessage
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, TOPIC_TF,
-                                       TOPIC_TF_STATIC)
-from insect_sim.graph.frames import (FRAME_BASE, WING_SIDES, fill_transform, wing_frame, wing_root_frame,
-                                     wing_root_pose, wing_rotation)
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
@@ -58,16 +47,9 @@ class KinematicsNode(Node):
             "max_steps", 0, ParameterDescriptor(
                 description="last step published (the dynamics node's max_steps; 0: no end)",
                 integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)], read_only=True)).value
-        self._tf_every = self.declare_parameter(
-            "standard_topics_every_n_steps", 4, ParameterDescriptor(
-                description="publish the wing frames on /tf every n steps (0: never)",
-                integer_range=[IntegerRange(from_value=0, to_value=1_000_000, step=1)], read_only=True)).value
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
-        self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
-        self._pub_tf_static = self.create_publisher(TFMessage, TOPIC_TF_STATIC, LATCHED_QOS)
-        self._publish_wing_roots()
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
         self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
@@ -79,33 +61,7 @@ class KinematicsNode(Node):
             if self._next_step not in self._batch:
                 self._prepare_batch(self._next_step)
             self._pub.publish(self._batch.pop(self._next_step))
-            if self._tf_every and self._next_step % self._tf_every == 0:
-                self._pub_tf.publish(self._wing_transforms(self._next_step))
             self._next_step += 1
-
-    def _publish_wing_roots(self) -> None:
-        """The fixed hinge frames, once (transient local), stamped 0 as static transforms are."""
-        msg = TFMessage()
-        for side in WING_SIDES:
-            tf = TransformStamped()
-            fill_transform(tf, FRAME_BASE, wing_root_frame(side), *wing_root_pose(self.setup.insect, side),
-                           stamp_from_seconds(0.0))
-            msg.transforms.append(tf)
-        self._pub_tf_static.publish(msg)
-
-    def _wing_transforms(self, step: int) -> TFMessage:
-        """root -> wing of both wings at t_k (the angles at the step's own time, reduced to the
-        first wingbeat like every kinematics sample)."""
-        s = self.setup
-        angles = wing_angles(s.system.kinematics, kinematics_time_s(s.system, step, "step"))
-        stamp = stamp_from_seconds(step * s.system.dt_s)
-        msg = TFMessage()
-        for side in WING_SIDES:
-            tf = TransformStamped()
-            fill_transform(tf, wing_root_frame(side), wing_frame(side), (0.0, 0.0, 0.0),
-                           wing_rotation(angles, side), stamp)
-            msg.transforms.append(tf)
-        return msg
 
     def _prepare_batch(self, first: int, size: int = 256) -> None:
         """Messages of steps first .. first+size-1, built ahead of time (off the critical
@@ -132,8 +88,7 @@ class KinematicsNode(Node):
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
             self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
         if self._next_step == 0:
-            publishers = {TOPIC_KINEMATICS: self._pub, TOPIC_TF: self._pub_tf}
-            for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
