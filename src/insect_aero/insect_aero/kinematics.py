@@ -156,3 +156,137 @@ def wing_angles(kin: WingKinematicsParams, time_s: np.ndarray | float) -> WingAn
     zeros = np.zeros_like(t)
     return WingAngles(stroke, stroke_rate, stroke_accel, pitch, pitch_rate, pitch_accel,
                       zeros, zeros.copy(), zeros.copy(), angle_of_attack)
+
+
+# ---------------------------------------------------------------- control inputs
+#
+# Sun & Wang (2007), "Flight stabilization control of a hovering model insect", J Exp Biol
+# 210:2714-2722, Summary: dPhi and dphi_bar are changes in the stroke amplitude and the mean
+# stroke angle; dalpha1 is an equal change, dalpha2 a differential change, of the geometric angles
+# of attack of the down- and upstroke. We read "differential" as alpha_d + dalpha2 and
+# alpha_u - dalpha2 (a positive dalpha2 raises the downstroke angle and lowers the upstroke one).
+
+CONTROL_NAMES = ("dPhi", "dphibar", "dalpha1", "dalpha2")
+
+
+@dataclass(frozen=True)
+class ControlInputs:
+    """Changes of the wing kinematics from trim (rad); the zero control is the trim."""
+
+    stroke_amplitude_rad: float = 0.0      # dPhi
+    mean_stroke_rad: float = 0.0           # dphi_bar
+    alpha_equal_rad: float = 0.0           # dalpha1: alpha_d += d, alpha_u += d
+    alpha_differential_rad: float = 0.0    # dalpha2: alpha_d += d, alpha_u -= d
+
+    def __post_init__(self) -> None:
+        for name, value in zip(CONTROL_NAMES, self.as_array()):
+            if not math.isfinite(value):
+                raise ValueError(f"control input {name} must be finite, got {value!r}")
+
+    def as_array(self) -> np.ndarray:
+        """(dPhi, dphi_bar, dalpha1, dalpha2) in rad, the order of :data:`CONTROL_NAMES`."""
+        return np.array([self.stroke_amplitude_rad, self.mean_stroke_rad, self.alpha_equal_rad,
+                         self.alpha_differential_rad])
+
+    @classmethod
+    def from_array(cls, values) -> "ControlInputs":
+        v = [float(x) for x in np.asarray(values, dtype=float).reshape(-1)]
+        if len(v) != len(CONTROL_NAMES):
+            raise ValueError(f"a control vector has {len(CONTROL_NAMES)} entries {CONTROL_NAMES}, got {len(v)}")
+        return cls(*v)
+
+    @classmethod
+    def single(cls, name: str, value_rad: float) -> "ControlInputs":
+        """One input by its name in :data:`CONTROL_NAMES`, the others zero."""
+        if name not in CONTROL_NAMES:
+            raise ValueError(f"unknown control input {name!r}; known: {', '.join(CONTROL_NAMES)}")
+        v = np.zeros(len(CONTROL_NAMES))
+        v[CONTROL_NAMES.index(name)] = value_rad
+        return cls.from_array(v)
+
+
+ZERO_CONTROL = ControlInputs()
+
+
+def apply_control(kin: WingKinematicsParams, control: ControlInputs) -> WingKinematicsParams:
+    """The kinematics with ``control`` held constant. The zero control returns ``kin`` itself, so
+    the trim kinematics are reproduced bit for bit."""
+    if control == ZERO_CONTROL:
+        return kin
+    amplitude = kin.stroke_amplitude_rad + control.stroke_amplitude_rad
+    if amplitude <= 0.0:
+        raise ValueError(f"dPhi = {control.stroke_amplitude_rad} rad leaves a stroke amplitude "
+                         f"{amplitude} rad <= 0")
+    return WingKinematicsParams(
+        stroke_amplitude_rad=amplitude,
+        wingbeat_frequency_hz=kin.wingbeat_frequency_hz,
+        mean_stroke_rad=kin.mean_stroke_rad + control.mean_stroke_rad,
+        alpha_down_rad=kin.alpha_down_rad + control.alpha_equal_rad + control.alpha_differential_rad,
+        alpha_up_rad=kin.alpha_up_rad + control.alpha_equal_rad - control.alpha_differential_rad,
+        flip_fraction=kin.flip_fraction,
+        stroke_plane_angle_rad=kin.stroke_plane_angle_rad,
+    )
+
+
+def _blend_step(s: np.ndarray):
+    """sigma(s) = s - sin(2 pi s)/(2 pi) on [0, 1] and its first two derivatives in s: the flip's
+    own profile, so sigma' and sigma'' vanish at both ends (C2 joins to 0 and 1)."""
+    two_pi_s = 2.0 * math.pi * s
+    return (s - np.sin(two_pi_s) / (2.0 * math.pi), 1.0 - np.cos(two_pi_s),
+            2.0 * math.pi * np.sin(two_pi_s))
+
+
+def controlled_wing_angles(kin: WingKinematicsParams, controls, time_s) -> WingAngles:
+    """Wing angles when ``controls[k]`` (a sequence of :class:`ControlInputs`) is the control of
+    wingbeat k, i.e. of the times k T <= t < (k+1) T, and the change from ``controls[k-1]`` is
+    blended over the pronation flip centred on t = k T (phase in [-f/2, f/2), f the flip
+    fraction): a = (1 - sigma) a_{k-1} + sigma a_k with the C2 step sigma of :func:`_blend_step`,
+    the rates and accelerations by the product rule, so angles, rates and accelerations are
+    continuous across every change. Times before 0 use ``controls[0]``, times after the last
+    wingbeat the last control. Outside the blend windows the angles are exactly
+    ``wing_angles(apply_control(kin, controls[k]), t)``.
+    """
+    controls = tuple(controls)
+    if not controls:
+        raise ValueError("controls must hold at least one ControlInputs")
+    t = np.atleast_1d(np.asarray(time_s, dtype=float))
+    half = 0.5 * kin.flip_fraction
+    cycles = t * kin.wingbeat_frequency_hz
+    k_new = np.floor(cycles + half).astype(int)        # the wingbeat whose control is (being) applied
+    s = (cycles - k_new + half) / kin.flip_fraction    # position in the blend window, >= 1 outside
+    blending = s < 1.0
+    last = len(controls) - 1
+    k_new_c = np.clip(k_new, 0, last)
+    k_old_c = np.where(blending, np.clip(k_new - 1, 0, last), k_new_c)
+    blending &= k_old_c != k_new_c
+    new = _angles_at(kin, controls, k_new_c, t)
+    fields = {f: getattr(new, f).copy() for f in _ANGLE_FIELDS}
+    if np.any(blending):
+        idx = np.flatnonzero(blending)
+        sigma, dsig, ddsig = _blend_step(s[idx])
+        rate_s = kin.wingbeat_frequency_hz / kin.flip_fraction      # ds/dt
+        dsig, ddsig = dsig * rate_s, ddsig * rate_s**2
+        old = _angles_at(kin, controls, k_old_c[idx], t[idx])
+        for angle, rate, accel in (("stroke", "stroke_rate", "stroke_accel"),
+                                   ("pitch", "pitch_rate", "pitch_accel"),
+                                   ("deviation", "deviation_rate", "deviation_accel")):
+            a1, r1, c1 = fields[angle][idx], fields[rate][idx], fields[accel][idx]
+            a0, r0, c0 = getattr(old, angle), getattr(old, rate), getattr(old, accel)
+            da, dr = a1 - a0, r1 - r0
+            fields[angle][idx] = a0 + sigma * da
+            fields[rate][idx] = r0 + sigma * dr + dsig * da
+            fields[accel][idx] = c0 + sigma * (c1 - c0) + 2.0 * dsig * dr + ddsig * da
+        fields["angle_of_attack"][idx] = old.angle_of_attack + sigma * (fields["angle_of_attack"][idx]
+                                                                         - old.angle_of_attack)
+    return WingAngles(**fields)
+
+
+def _angles_at(kin: WingKinematicsParams, controls, indices: np.ndarray, t: np.ndarray) -> WingAngles:
+    """wing_angles of control ``controls[indices[i]]`` at ``t[i]``."""
+    fields = {f: np.empty_like(t) for f in _ANGLE_FIELDS}
+    for j in np.unique(indices):
+        mask = indices == j
+        angles = wing_angles(apply_control(kin, controls[j]), t[mask])
+        for f in _ANGLE_FIELDS:
+            fields[f][mask] = getattr(angles, f)
+    return WingAngles(**fields)
