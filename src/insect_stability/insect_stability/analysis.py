@@ -20,8 +20,10 @@ from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParams, lo
 from insect_aero.nondim import ReferenceScales, reference_scales
 
 from .approx_roots import ApproximateRoots, approximate_roots
-from .derivatives import StabilityDerivatives, compute_derivatives
-from .linear_model import EigenAnalysis, analyse_derivatives, eigen_to_json
+from .derivatives import (ControlDerivativeResult, StabilityDerivatives, compute_control_derivatives,
+                          compute_derivatives)
+from .linear_model import (STATE_NAMES, EigenAnalysis, analyse_derivatives, eigen_to_json, input_matrix,
+                           input_matrix_si)
 from .paper import PaperReproduction, eigen_from_paper_derivatives, paper_values
 from .trim import TrimResult, solve_trim
 
@@ -39,6 +41,12 @@ class HoverAnalysis:
     paper: dict
     error: str | None
     timings_s: dict = field(default_factory=dict)
+    control: ControlDerivativeResult | None = None   # control derivatives (Sun & Wang 2007)
+
+    @property
+    def input_matrix_nd(self):
+        """B of dx/dt = A x + B u (time unit c/U, inputs in rad), or None without a trim."""
+        return None if self.control is None else input_matrix(self.control.matrix(), self.scales)
 
     @property
     def ok(self) -> bool:
@@ -70,6 +78,18 @@ class HoverAnalysis:
         if self.eigen is not None:
             eig = eigen_to_json(self.eigen)
             out.update({k: v for k, v in eig.items() if k != "source"})
+        if self.control is not None:
+            b_nd = self.input_matrix_nd
+            out["control_inputs"] = list(self.control.input_names)
+            out["control_derivatives_nd"] = self.control.as_dict()
+            out["control_series"] = {
+                c.input_name: {"values_rad": [float(v) for v in c.values_rad], "fit_rms": c.fit_rms,
+                               "linear_range_rad": c.linear_range_rad} for c in self.control.series}
+            out["B_nd"] = [[float(x) for x in row] for row in b_nd]
+            out["B_si"] = [[float(x) for x in row] for row in input_matrix_si(b_nd, self.scales)]
+            out["B_layout"] = {"rows": list(STATE_NAMES), "columns": list(self.control.input_names),
+                               "B_nd_time_unit": "c/U", "B_si_units": "states in m/s, m/s, rad/s, rad; "
+                                                                     "time in s; inputs in rad"}
         if self.approx is not None:
             out["approximate_eigenvalues_Uc"] = self.approx.as_dict()
         if self.from_paper is not None:
@@ -106,12 +126,14 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     t1 = time.perf_counter()
     derivatives = compute_derivatives(insect, trim).derivatives
     t2 = time.perf_counter()
+    control = compute_control_derivatives(insect, trim)
+    t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1
     eigen = analyse_derivatives(derivatives, scales, source="derivatives")
     approx = approximate_roots(derivatives, scales)
     timings["eigen"] = time.perf_counter() - t2
     return HoverAnalysis(insect, paper_name, scales, trim, derivatives, eigen, approx, from_paper, paper,
-                         None, timings)
+                         None, timings, control)
 
 
 def relative_difference(ours: float, paper: float) -> float:

@@ -16,6 +16,7 @@ import numpy as np
 from insect_aero.blade_element import WingModel, wing_model
 from insect_aero.cycle_means import DEFAULT_PHASES, mean_coefficients
 from insect_aero.insects import InsectParams
+from insect_aero.kinematics import CONTROL_NAMES, ControlInputs, apply_control
 from insect_aero.nondim import reference_scales
 
 from .trim import TrimResult
@@ -96,3 +97,90 @@ def compute_derivatives(insect: InsectParams, trim: TrimResult, model: WingModel
     sw, (xw, zw, mw) = _series(model, trim, insect, "w", points, n_phase)
     sq, (xq, zq, mq) = _series(model, trim, insect, "q", points, n_phase)
     return DerivativeResult(StabilityDerivatives(xu, zu, mu, xw, zw, mw, xq, zq, mq), (su, sw, sq))
+
+
+# ---------------------------------------------------------------- control derivatives
+#
+# Sun & Wang (2007, J Exp Biol 210:2714) compute the control derivatives as the stability ones:
+# one input varied at a time about trim (body at rest), cycle-mean X+, Z+, M+, local tangent.
+# Here the inputs are the four of insect_aero.kinematics.CONTROL_NAMES, in rad.
+
+#: Input values of each control series (rad): +-2.5, 5, 10 degrees (the u-, w-, q-series span
+#: +-0.1 U, which moves the strip angles of attack by a few degrees too).
+CONTROL_SERIES_POINTS_RAD = tuple(float(np.radians(d)) for d in (-10.0, -5.0, -2.5, 0.0, 2.5, 5.0, 10.0))
+#: The linearity range is the largest |input| of the series up to which the tangent predicts every
+#: output that matters (|tangent| >= 10 % of the input's largest) within this fraction.
+LINEARITY_TOLERANCE = 0.10
+
+
+@dataclass(frozen=True)
+class ControlSeries:
+    input_name: str               # one of CONTROL_NAMES
+    values_rad: np.ndarray
+    x_nd: np.ndarray              # X+ minus its trim value
+    z_nd: np.ndarray
+    m_nd: np.ndarray
+    tangents: tuple[float, float, float]   # dX+/d, dZ+/d, dM+/d at zero (per rad)
+    fit_rms: float
+    linear_range_rad: float       # see LINEARITY_TOLERANCE
+
+
+@dataclass(frozen=True)
+class ControlDerivativeResult:
+    input_names: tuple[str, ...]
+    series: tuple[ControlSeries, ...]
+
+    def as_dict(self) -> dict[str, dict[str, float]]:
+        """{input: {"X": dX+/d, "Z": dZ+/d, "M": dM+/d}} per rad."""
+        return {s.input_name: dict(zip("XZM", s.tangents)) for s in self.series}
+
+    def matrix(self) -> np.ndarray:
+        """(3, n_inputs): rows X+, Z+, M+; columns the inputs (per rad)."""
+        return np.array([s.tangents for s in self.series]).T
+
+
+def _linear_range(values: np.ndarray, data: np.ndarray, tangents) -> float:
+    slopes = np.abs(np.asarray(tangents))
+    matters = slopes >= 0.1 * slopes.max() if slopes.max() > 0.0 else np.zeros(3, bool)
+    order = np.argsort(np.abs(values))
+    reach = 0.0
+    for i in order:
+        v = values[i]
+        if v == 0.0:
+            continue
+        linear = np.asarray(tangents) * v
+        dev = np.abs(data[i] - linear)[matters] / np.abs(linear[matters])
+        if np.all(dev <= LINEARITY_TOLERANCE):
+            reach = max(reach, abs(float(v)))
+        else:
+            break
+    return reach
+
+
+def compute_control_derivatives(insect: InsectParams, trim: TrimResult, model: WingModel | None = None,
+                                points=CONTROL_SERIES_POINTS_RAD,
+                                n_phase: int = DEFAULT_PHASES) -> ControlDerivativeResult:
+    """The series in each control input about ``trim`` (body at rest) and the tangents."""
+    trim.require()
+    model = model if model is not None else wing_model(insect)
+    scales = reference_scales(insect)
+    values = np.asarray(points, dtype=float)
+    base = mean_coefficients(model, trim.kinematics, scales, n_phase=n_phase)
+    base_v = np.array([base.x_nd, base.z_nd, base.m_nd])
+    out = []
+    for name in CONTROL_NAMES:
+        rows = []
+        for v in values:
+            kin = apply_control(trim.kinematics, ControlInputs.single(name, float(v)))
+            mc = mean_coefficients(model, kin, scales, n_phase=n_phase)
+            rows.append((mc.x_nd, mc.z_nd, mc.m_nd))
+        data = np.array(rows) - base_v
+        tangents, rms = [], 0.0
+        for k in range(3):
+            coeffs = np.polynomial.polynomial.polyfit(values, data[:, k], FIT_DEGREE)
+            tangents.append(float(coeffs[1]))
+            fitted = np.polynomial.polynomial.polyval(values, coeffs)
+            rms = max(rms, float(np.sqrt(np.mean((fitted - data[:, k]) ** 2))))
+        out.append(ControlSeries(name, values, data[:, 0], data[:, 1], data[:, 2], tuple(tangents), rms,
+                                 _linear_range(values, data, tangents)))
+    return ControlDerivativeResult(CONTROL_NAMES, tuple(out))

@@ -75,6 +75,32 @@ def system_matrix(derivatives: StabilityDerivatives, scales: ReferenceScales) ->
     ])
 
 
+def input_matrix(control_derivatives: np.ndarray, scales: ReferenceScales) -> np.ndarray:
+    """The input matrix B of dx/dt = A x + B u (state order of Eq. 27, time unit c/U, inputs in
+    rad) from the (3, m) control derivatives (rows X+, Z+, M+): the columns of Eq. (28)'s force and
+    moment rows, B = [[X_d/m], [Z_d/m], [M_d/I], [0]] (the inputs do not enter dtheta/dt = q)."""
+    d = np.asarray(control_derivatives, dtype=float)
+    if d.ndim != 2 or d.shape[0] != 3:
+        raise ValueError(f"control derivatives must be (3, m), got shape {d.shape}")
+    return np.vstack([d[0] / scales.mass_nd, d[1] / scales.mass_nd, d[2] / scales.inertia_nd,
+                      np.zeros(d.shape[1])])
+
+
+def input_matrix_si(b_nd: np.ndarray, scales: ReferenceScales) -> np.ndarray:
+    """B in SI: states (u m/s, w m/s, q rad/s, theta rad), time in s, inputs in rad. With
+    x_SI = diag(U, U, U/c, 1) x+ and t = (c/U) t+: B_SI = diag(U, U, U/c, 1) B+ / (c/U)."""
+    t = scales.time_s
+    row = np.array([scales.velocity_m_s, scales.velocity_m_s, 1.0 / t, 1.0]) / t
+    return np.asarray(b_nd, dtype=float) * row[:, None]
+
+
+def system_matrix_si(a_nd: np.ndarray, scales: ReferenceScales) -> np.ndarray:
+    """A in SI (the state scaling of :func:`input_matrix_si`): D A+ D^-1 / (c/U)."""
+    t = scales.time_s
+    d = np.array([scales.velocity_m_s, scales.velocity_m_s, 1.0 / t, 1.0])
+    return (d[:, None] * np.asarray(a_nd, dtype=float) / d[None, :]) / t
+
+
 @dataclass(frozen=True)
 class Mode:
     """One natural mode (a real root, or one complex pair represented by its Im > 0 member)."""

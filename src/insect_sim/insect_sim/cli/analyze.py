@@ -6,6 +6,9 @@ compared table by table with Sun, Wang & Xiong (2007) (Tables 2, 3, 4, 5, 7 and 
 
 Human output: the paper-style tables, ours | paper | diff, the check of Tables 4/5/7 recomputed
 from the paper's own Table 3 (with the known misprint flagged) and the §3.3.1 rigid-body check.
+Then the control derivatives of X+, Z+, M+ in the four inputs of Sun & Wang (2007) (dPhi, dphibar,
+dalpha1, dalpha2; series, tangents, linearity range) and the input matrix B (JSON keys
+``control_derivatives_nd``, ``B_nd``, ``B_si``, ``control_series``).
 ``--json`` prints one JSON object ``{"insects": {name: {...}}}``; ``--markdown`` prints the
 comparison tables as Markdown (used for docs/paper_comparison.md).
 
@@ -20,6 +23,8 @@ import argparse
 import json
 import math
 import sys
+
+import numpy as np
 
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
 
@@ -233,10 +238,31 @@ def from_paper_check(results: list[HoverAnalysis], markdown: bool) -> str:
     return text
 
 
+def control_tables(results: list[HoverAnalysis], markdown: bool) -> str:
+    rows, b_rows = [], []
+    for r in results:
+        if r.control is None:
+            continue
+        b_nd = r.input_matrix_nd
+        for j, c in enumerate(r.control.series):
+            reach = (f"{math.degrees(c.linear_range_rad):.1f}" if c.linear_range_rad > 0.0
+                     else f"<{math.degrees(float(np.min(np.abs(c.values_rad[c.values_rad != 0])))):.1f}")
+            rows.append([r.insect.name, c.input_name] + [_f(x, 3) for x in c.tangents]
+                        + [_f(c.fit_rms, 2), reach])
+            b_rows.append([r.insect.name, c.input_name] + [f"{x:+.3e}" for x in b_nd[:, j]])
+    header = ["insect", "input", "X+/rad", "Z+/rad", "M+/rad", "fit rms", "linear to °"]
+    text = _render("Control derivatives (Sun & Wang 2007 inputs; series +-2.5, 5, 10°, cubic fit, tangent "
+                   "at 0; linear to: largest |input| with every main output within 10 % of the tangent)",
+                   header, rows, markdown)
+    text += "\n" + _render("Input matrix B (non-dimensional, time unit c/U, per rad), one column per input",
+                           ["insect", "input", "δu+", "δw+", "δq+", "δθ"], b_rows, markdown)
+    return text
+
+
 def render_all(results: list[HoverAnalysis], markdown: bool = False) -> str:
     parts = [table2(results, markdown), table3(results, markdown), table4(results, markdown),
              table5(results, markdown), table7(results, markdown), from_paper_check(results, markdown),
-             rigid_body(results, markdown)]
+             rigid_body(results, markdown), control_tables(results, markdown)]
     failures = [r for r in results if not r.ok]
     for r in failures:
         parts.append(f"TRIM FAILED for {r.insect.name}: {r.error}\n")
