@@ -42,6 +42,17 @@ def test_json_has_the_documented_keys(all_json):
                               "eigenvector"}
             assert len(m["eigenvector"]["magnitude"]) == 4 and len(m["eigenvector"]["phase_deg"]) == 4
         assert "lambda4_eq31_Uc" in r["approximate_eigenvalues_Uc"]
+        assert r["control_inputs"] == ["dPhi", "dphibar", "dalpha1", "dalpha2"]
+        assert set(r["control_derivatives_nd"]) == set(r["control_inputs"])
+        assert all(set(v) == {"X", "Z", "M"} for v in r["control_derivatives_nd"].values())
+        for key in ("B_nd", "B_si"):
+            assert len(r[key]) == 4 and all(len(row) == 4 for row in r[key]) and r[key][3] == [0.0] * 4
+        # B's force rows are the control derivatives over m+, the moment row over I+ (Eq. 28)
+        scales = r["reference_scales"]
+        for j, name in enumerate(r["control_inputs"]):
+            d = r["control_derivatives_nd"][name]
+            assert r["B_nd"][0][j] == pytest.approx(d["X"] / scales["mass_nd"], rel=1e-12)
+            assert r["B_nd"][2][j] == pytest.approx(d["M"] / scales["inertia_nd"], rel=1e-12)
         assert r["largest_eigenvalue_over_n"] > 0
         assert "paper" in r and "table4" in r["paper"]
         if name == "bumblebee":

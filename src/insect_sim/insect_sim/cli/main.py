@@ -22,6 +22,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     'analyze': ('insect_sim.cli.analyze',
                 'trim, stability derivatives, eigenmodes and approximate roots of a hovering insect, '
                 'compared table by table with Sun, Wang & Xiong (2007)'),
+    'control': ('insect_sim.cli.control',
+                'controllability and feedback design with the control inputs of Sun & Wang (2007): '
+                'B, PBH per mode, paper-structure and LQR designs with margins, and the once-per-'
+                'wingbeat loop with the sensory delay (discrete LQR)'),
     'simulate': ('insect_sim.cli.simulate',
                  'wingbeat-resolved body + wing simulation of a disturbance from the periodic '
                  'orbit, with status and comparison to the linear model (CSV/JSON)'),
