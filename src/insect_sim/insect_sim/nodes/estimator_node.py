@@ -16,11 +16,13 @@ import sys
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
+from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
-from insect_sim.graph.process import run_nodes
+from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
@@ -29,7 +31,7 @@ from insect_stability.derivatives import compute_derivatives
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
 from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
                                              METHODS, OnlineEstimator)
-from insect_stability.trim import solve_trim
+from insect_stability.trim import TrimError, solve_trim
 
 
 def eigenmode_msgs(analysis: EigenAnalysis) -> list[Eigenmode]:
@@ -73,9 +75,13 @@ class EstimatorNode(Node):
         min_events = self.declare_parameter("min_events", DEFAULT_MIN_EVENTS, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
-        self._insect = load_insect(insect_name)
+        if method not in METHODS:
+            raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._scales = reference_scales(self._insect)
-        trim = solve_trim(self._insect).require()
+        with parameter_value("insect", TrimError):
+            trim = solve_trim(self._insect).require()
         derivatives = compute_derivatives(self._insect, trim).derivatives
         self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
                                                    source="derivatives")
@@ -96,9 +102,11 @@ class EstimatorNode(Node):
 
     def _on_state(self, msg: BodyState) -> None:
         if not self._published_derivatives:
-            self._pub_derivatives.publish(report_msg(self._derivative_analysis, self._insect.name,
-                                                     StabilityReport.SOURCE_DERIVATIVES, "derivatives",
-                                                     msg.header.stamp))
+            # canonical CDR (zeroed padding): a report's layout varies, and the middleware would
+            # fill its alignment gaps with stale buffer bytes (insect_sim.graph.cdr)
+            self._pub_derivatives.publish(serialize_canonical(report_msg(
+                self._derivative_analysis, self._insect.name, StabilityReport.SOURCE_DERIVATIVES,
+                "derivatives", msg.header.stamp), serialize_message))
             self._published_derivatives = True
         # the deviation from the periodic orbit; the estimator keeps only its identification range
         self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
@@ -112,9 +120,10 @@ class EstimatorNode(Node):
         except ValueError:
             return
         self.last_estimate = estimate
-        self._pub_identified.publish(report_msg(analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED,
-                                                estimate.method, msg.header.stamp, estimate.fit_quality,
-                                                estimate.converged, estimate.n_samples))
+        self._pub_identified.publish(serialize_canonical(report_msg(
+            analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED, estimate.method,
+            msg.header.stamp, estimate.fit_quality, estimate.converged, estimate.n_samples),
+            serialize_message))
 
 
 def main(args=None) -> int:
