@@ -262,6 +262,24 @@ add('trim-fails-launch', ('launch', '--insect', '{yaml}', '--record', '{tmp}/run
 add('trim-fails-node', ('dynamics_node', '--ros-args', '-p', 'insect:={yaml}'),
     r'ERROR.*parameter insect: no hovering trim for hoverfly', HEAVY, how='node')
 
+# -- control (issue 12)
+CTL = ('control', '--insect', 'hoverfly')
+add('control-delay-negative', (*CTL, '--delay-wingbeats', '-1'),
+    r'argument --delay-wingbeats: must be at least 0, got -1')
+add('control-delay-too-large', (*CTL, '--delay-wingbeats', '21'),
+    r'argument --delay-wingbeats: must be at most 20, got 21')
+add('control-delay-not-integer', (*CTL, '--delay-wingbeats', '1.5'),
+    r"argument --delay-wingbeats: not an integer: '1\.5'")
+add('control-design-unknown', (*CTL, '--design', 'pid'), r"argument --design: invalid choice: 'pid'")
+add('control-weight-scale-zero', (*CTL, '--input-weight-scale', '0'),
+    r"argument --input-weight-scale: must be positive, got '0'")
+add('control-weight-scale-nan', (*CTL, '--input-weight-scale', 'nan'),
+    r"argument --input-weight-scale: must be finite, got 'nan'")
+add('control-unknown-insect', ('control', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('control-insect-yaml', ('control', '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.mass_mg: ',
+    t1('mass_mg', 'abc'))
+add('trim-fails-control', ('control', '--insect', '{yaml}'), TRIM, HEAVY)
+
 # -- simulate
 SIM = ('simulate', '--wingbeats', '2')
 for value, reason in (('-3', 'positive'), ('0', 'positive'), ('nan', 'finite'), ('inf', 'finite'),

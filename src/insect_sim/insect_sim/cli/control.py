@@ -7,8 +7,8 @@ with the sensory delay in the model (discrete LQR), with the delays it tolerates
     insect-hover control --insect NAME|all|PATH.yaml [--design paper|lqr]
                          [--delay-wingbeats D] [--input-weight-scale S] [--json]
 
-Exit codes: 0 designed; 1 no trim or no design for some insect (reported); 2 bad input, with a
-one-line error on stderr. The logic is in insect_stability.control and .control_design.
+Exit codes: 0 designed; 1 no trim or no design for some insect of 'all' (reported); 2 bad input
+(an option, an insect file, or an insect without a hovering trim), with a one-line error on stderr. The logic is in insect_stability.control and .control_design.
 """
 
 from __future__ import annotations
@@ -27,28 +27,11 @@ from insect_stability.control_design import (DESIGNS, INPUT_MAX_RAD, MAX_CHECKED
                                              ControlDesignError, ControlStudy, control_study, study_to_json)
 from insect_stability.linear_model import STATE_NAMES
 
+from .arguments import int_range, positive_float
+
 PROG = "insect-hover control"
 MAX_DELAY_WINGBEATS = 20
-
-
-def _delay(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer number of wingbeats, got {text!r}") from None
-    if not 0 <= value <= MAX_DELAY_WINGBEATS:
-        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_DELAY_WINGBEATS} wingbeats, got {value}")
-    return value
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text!r}")
-    return value
+DELAY_WINGBEATS = int_range(0, MAX_DELAY_WINGBEATS)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,9 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="paper: Sun & Wang's structure (theta, q, u -> dphibar or dalpha2; w -> dPhi or "
                              "dalpha1), structured-LQR gains; lqr: full-state LQR on all four inputs "
                              "(default: paper)")
-    parser.add_argument("--delay-wingbeats", type=_delay, default=1, metavar="D",
+    parser.add_argument("--delay-wingbeats", type=DELAY_WINGBEATS, default=1, metavar="D",
                         help="sensory delay of the sampled loop, in wingbeats (default: 1)")
-    parser.add_argument("--input-weight-scale", type=_positive, default=1.0, metavar="S",
+    parser.add_argument("--input-weight-scale", type=positive_float, default=1.0, metavar="S",
                         help="multiplier of the input weight R of the sampled design (default: 1; "
                              "larger: gentler, more delay-tolerant)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
@@ -161,6 +144,9 @@ def run(args: argparse.Namespace) -> int:
     studies, failures = [], []
     for insect, paper_name in insects:
         analysis = analyse_insect(insect, paper_name=paper_name, with_paper_check=False)
+        if not analysis.trim.success and len(insects) == 1:
+            print(f"{PROG}: error: {args.insect}: {analysis.trim.message}", file=sys.stderr)
+            return 2
         try:
             studies.append(control_study(analysis, args.design, args.delay_wingbeats, args.input_weight_scale))
         except ControlDesignError as error:

@@ -72,10 +72,11 @@ def domain_errors() -> tuple[type[Exception], ...]:
     from insect_aero.insects import InsectParameterError
     from insect_stability.trim import TrimError
 
+    from insect_sim.dynamics.disturbances import DisturbanceError
+    from insect_sim.recording.bag_io import BagError
+    from insect_sim.recording.schemas import SchemaError
+
     from .arguments import UsageError
-    from .disturbances import DisturbanceError
-    from .recording.bag_io import BagError
-    from .recording.schemas import SchemaError
     return (InsectParameterError, TrimError, UsageError, DisturbanceError, BagError, SchemaError)
 
 
