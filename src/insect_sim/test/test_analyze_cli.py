@@ -49,8 +49,8 @@ def test_json_has_the_documented_keys(all_json):
             assert len(r[key]) == 4 and all(len(row) == 4 for row in r[key]) and r[key][3] == [0.0] * 4
         # B's force rows are the control derivatives over m+, the moment row over I+ (Eq. 28)
         scales = r["reference_scales"]
-        for j, name in enumerate(r["control_inputs"]):
-            d = r["control_derivatives_nd"][name]
+        for j, control in enumerate(r["control_inputs"]):
+            d = r["control_derivatives_nd"][control]
             assert r["B_nd"][0][j] == pytest.approx(d["X"] / scales["mass_nd"], rel=1e-12)
             assert r["B_nd"][2][j] == pytest.approx(d["M"] / scales["inertia_nd"], rel=1e-12)
         assert r["largest_eigenvalue_over_n"] > 0
