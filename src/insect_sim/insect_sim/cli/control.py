@@ -116,8 +116,11 @@ def render(study: ControlStudy) -> str:
     parts.append(_table("Sampled loop: gains on the delayed state (u_k = -K_x x_(k-D) - sum K_i u_(k-D+i))",
                         ["input"] + list(STATE_NAMES),
                         [[n] + [f"{x:+.4g}" for x in row] for n, row in zip(s.inputs, s.controller.k_state)]))
-    parts.append("Sampled loop: closed-loop eigenvalues per wingbeat |z|: "
-                 + ", ".join(f"{abs(z):.4f}" for z in s.eigenvalues_z if abs(z) > 1e-8) + "\n")
+    shown = [z for z in s.eigenvalues_z if abs(z) >= 1e-3]
+    small = len(s.eigenvalues_z) - len(shown)
+    parts.append("Sampled loop: closed-loop eigenvalues per wingbeat: "
+                 + ", ".join(f"{_c(z)} (|z| {abs(z):.4f})" for z in shown if z.imag >= 0.0)
+                 + (f"; and {small} at |z| < 1e-3 (the delayed-state and input memory)" if small else "") + "\n")
     parts.append(_table("Sampled loop designed for D, run with an actual delay D'", ["D'", "spectral radius", "stable"],
                         [[str(k), f"{r:.4f}", "yes" if r < 1.0 else "no"] for k, r in enumerate(s.radius_per_delay)]))
     parts.append(f"Weights (Bryson): |u+|, |w+|, |q+| <= {STATE_MAX[0]}, |theta| <= {STATE_MAX[3]} rad, "
