@@ -194,7 +194,7 @@ def _poly_at_jw(coeffs: np.ndarray) -> np.ndarray:
 
 
 def _real_nonneg_roots(poly: np.ndarray) -> np.ndarray:
-    poly = np.trim_zeros(np.real_if_close(poly, tol=1e6).real, "f")
+    poly = np.trim_zeros(np.asarray(poly, float), "f")
     if poly.size <= 1:
         return np.array([])
     r = np.roots(poly)
@@ -254,8 +254,14 @@ def loop_margins(a, b, k, names) -> tuple[LoopMargins, ...]:
         others = [i for i in range(b.shape[1]) if i != j]
         a_o = a - b[:, others] @ k[others]
         p = np.poly(a_o)
-        n = np.poly(a_o - np.outer(b[:, j], k[j])) - p
-        out.append(scalar_loop_margins(p, n[1:] if abs(n[0]) < 1e-300 else n, name))
+        p_closed = np.poly(a_o - np.outer(b[:, j], k[j]))
+        n = p_closed - p
+        # n is a difference of two monic polynomials: its leading coefficient is exactly 0 and a
+        # coefficient at the level of the cancellation's round-off is a zero too (else it
+        # would add spurious crossovers far beyond the loop's bandwidth)
+        noise = 1e-10 * np.maximum(np.abs(p), np.abs(p_closed))
+        n = np.where(np.abs(n) <= noise, 0.0, n)
+        out.append(scalar_loop_margins(p, np.trim_zeros(n, "f"), name))
     return tuple(out)
 
 

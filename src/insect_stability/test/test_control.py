@@ -173,3 +173,15 @@ def test_sampled_delayed_design_against_a_simulation_of_the_discrete_map(hoverfl
         rho = ctl.spectral_radius(t)
         assert growth ** (1 / 100) == pytest.approx(rho, rel=0.02)
         assert (rho < 1) == (actual in s.tolerated_delays)
+
+
+def test_lower_gain_margin_of_the_pitch_loop_is_where_the_closed_loop_turns_unstable(hoverfly):
+    study = control_study(hoverfly, "paper", 1)
+    d = study.continuous[0]
+    b = study.b_nd[:, [CONTROL_NAMES.index(n) for n in d.inputs]]
+    (pitch,) = [lm for lm in d.loops if lm.loop == d.inputs[0]]
+    assert 0 < pitch.gain_margin_lower < 1
+    for factor, stable in ((1.01, True), (0.99, False)):
+        k = d.gain.copy()
+        k[0] *= pitch.gain_margin_lower * factor
+        assert (np.max(np.linalg.eigvals(study.a_nd - b @ k).real) < 0) == stable

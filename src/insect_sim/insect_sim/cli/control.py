@@ -7,6 +7,8 @@ with the sensory delay in the model (discrete LQR), with the delays it tolerates
     insect-hover control --insect NAME|all|PATH.yaml [--design paper|lqr]
                          [--delay-wingbeats D] [--input-weight-scale S] [--json]
 
+In the JSON, null stands for an infinite value (a gain margin with no crossing, a loop whose gain
+never reaches 1) or an undefined one.
 Exit codes: 0 designed; 1 no trim or no design for some insect of 'all' (reported); 2 bad input
 (an option, an insect file, or an insect without a hovering trim), with a one-line error on stderr. The logic is in insect_stability.control and .control_design.
 """
