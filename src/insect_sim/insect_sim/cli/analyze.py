@@ -262,7 +262,9 @@ def control_tables(results: list[HoverAnalysis], markdown: bool) -> str:
 def render_all(results: list[HoverAnalysis], markdown: bool = False) -> str:
     parts = [table2(results, markdown), table3(results, markdown), table4(results, markdown),
              table5(results, markdown), table7(results, markdown), from_paper_check(results, markdown),
-             rigid_body(results, markdown), control_tables(results, markdown)]
+             rigid_body(results, markdown)]
+    if not markdown:        # --markdown is the paper comparison (docs/paper_comparison.md); the
+        parts.append(control_tables(results, markdown))   # control tables are in docs/control.md
     failures = [r for r in results if not r.ok]
     for r in failures:
         parts.append(f"TRIM FAILED for {r.insect.name}: {r.error}\n")
