@@ -263,8 +263,10 @@ def render_all(results: list[HoverAnalysis], markdown: bool = False) -> str:
     parts = [table2(results, markdown), table3(results, markdown), table4(results, markdown),
              table5(results, markdown), table7(results, markdown), from_paper_check(results, markdown),
              rigid_body(results, markdown)]
-    if not markdown:        # --markdown is the paper comparison (docs/paper_comparison.md); the
-        parts.append(control_tables(results, markdown))   # control tables are in docs/control.md
+    # --markdown is the paper comparison (docs/paper_comparison.md); the control tables are
+    # not in the paper (docs/control.md has them)
+    if not markdown:
+        parts.append(control_tables(results, markdown))
     failures = [r for r in results if not r.ok]
     for r in failures:
         parts.append(f"TRIM FAILED for {r.insect.name}: {r.error}\n")
