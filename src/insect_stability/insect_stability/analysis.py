@@ -133,7 +133,7 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     approx = approximate_roots(derivatives, scales)
     timings["eigen"] = time.perf_counter() - t2
     return HoverAnalysis(insect, paper_name, scales, trim, derivatives, eigen, approx, from_paper, paper,
-                         None, timings, control)
+                         None, timings, control=control)
 
 
 def relative_difference(ours: float, paper: float) -> float:
