@@ -83,7 +83,9 @@ class HoverAnalysis:
             out["control_inputs"] = list(self.control.input_names)
             out["control_derivatives_nd"] = self.control.as_dict()
             out["control_series"] = {
-                c.input_name: {"values_rad": [float(v) for v in c.values_rad], "fit_rms": c.fit_rms,
+                c.input_name: {"values_rad": [float(v) for v in c.values_rad],
+                               "x_nd": [float(v) for v in c.x_nd], "z_nd": [float(v) for v in c.z_nd],
+                               "m_nd": [float(v) for v in c.m_nd], "fit_rms": c.fit_rms,
                                "linear_range_rad": c.linear_range_rad} for c in self.control.series}
             out["B_nd"] = [[float(x) for x in row] for row in b_nd]
             out["B_si"] = [[float(x) for x in row] for row in input_matrix_si(b_nd, self.scales)]
