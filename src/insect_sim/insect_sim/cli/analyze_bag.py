@@ -169,7 +169,7 @@ def _check_finite(path, topic, cols) -> None:
     """Refuse body states with NaN or inf: dropping them silently would change A."""
     import numpy as np
 
-    from .recording.bag_io import BagError
+    from insect_sim.recording.bag_io import BagError
     x = np.array(cols["x"], dtype=float).reshape(-1, 4)
     t = np.array(cols["t"], dtype=float)
     phase = np.array(cols["phase"], dtype=float)
