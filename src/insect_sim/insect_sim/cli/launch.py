@@ -5,6 +5,8 @@ disturbance in u, w, q and theta in turn (each segment back on the orbit), while
 identifies A and publishes the eigenmodes. The run ends when the dynamics node has done
 ``--wingbeats``; SIGINT/SIGTERM stop every node cleanly; a node that dies is reported and the
 others are stopped. ``--single-process`` runs all nodes in this process on one executor.
+Exit codes: 0 run complete; 1 a node died; 3 the run stalled (no step for ``--stall-timeout``
+seconds); 5 the run diverged; 130/143 stopped by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     parser.add_argument("--timeout", type=positive_float, default=None, help="give up after this many seconds")
+    parser.add_argument("--stall-timeout", type=positive_float, default=30.0, metavar="SECONDS",
+                        help="report a run in which no step comes for this long and stop it (exit 3; "
+                             "default %(default)s)")
 
 
 def _check(args) -> None:
@@ -122,7 +127,8 @@ class Progress:
 
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
-    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record}
+    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record,
+           "diverged": code == 5}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
         out["identified"] = {"converged": bool(rep.converged), "fit_quality": rep.fit_quality,
@@ -176,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
     progress.start()
     started = time.monotonic()
     try:
-        result = Launcher(specs, echo=echo).run(timeout_s=args.timeout)
+        result = Launcher(specs, echo=echo, stall_timeout_s=args.stall_timeout).run(timeout_s=args.timeout)
     finally:
         progress.stop()
     elapsed = time.monotonic() - started

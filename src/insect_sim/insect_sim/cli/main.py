@@ -72,11 +72,10 @@ def domain_errors() -> tuple[type[Exception], ...]:
     from insect_aero.insects import InsectParameterError
     from insect_stability.trim import TrimError
 
+    from .arguments import UsageError
     from insect_sim.dynamics.disturbances import DisturbanceError
     from insect_sim.recording.bag_io import BagError
     from insect_sim.recording.schemas import SchemaError
-
-    from .arguments import UsageError
     return (InsectParameterError, TrimError, UsageError, DisturbanceError, BagError, SchemaError)
 
 

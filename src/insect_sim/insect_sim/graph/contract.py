@@ -48,12 +48,19 @@ def _qos_profiles() -> dict:
         "LATCHED_QOS": QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                                   reliability=ReliabilityPolicy.RELIABLE,
                                   durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        # Services of the graph (both sides: the server and every client). rclpy's default
+        # service QoS keeps the last 10 requests and responses: a burst of calls overwrites
+        # requests before the server takes them and responses before the client does (measured:
+        # 10-23 of 200 answered). Keep-all makes the request and the response writers wait.
+        "SERVICE_QOS": QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                                  reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.VOLATILE),
     }
 
 
 def __getattr__(name: str):
-    """``LOCKSTEP_QOS`` and ``LATCHED_QOS``, built once on first access (PEP 562)."""
-    if name in ("LOCKSTEP_QOS", "LATCHED_QOS"):
+    """``LOCKSTEP_QOS``, ``LATCHED_QOS`` and ``SERVICE_QOS``, built once on first access (PEP 562)."""
+    if name in ("LOCKSTEP_QOS", "LATCHED_QOS", "SERVICE_QOS"):
         globals().update(_qos_profiles())
         return globals()[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

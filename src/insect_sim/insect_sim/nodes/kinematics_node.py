@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
 
@@ -46,6 +47,8 @@ class KinematicsNode(Node):
             "max_steps", 0, ParameterDescriptor(
                 description="last step published (the dynamics node's max_steps; 0: no end)",
                 integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)], read_only=True)).value
+        # by name, not only by count: another subscriber on the domain must not stand in for ours
+        self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
@@ -84,6 +87,9 @@ class KinematicsNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
             self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
+        if self._next_step == 0:
+            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
         self._publish_until(step + self._lead)

@@ -1,0 +1,73 @@
+"""Waiting for specific nodes' endpoints (by node name), not for counts of matched endpoints.
+
+Any other node on the domain (a second recorder, a ``ros2 topic echo``) adds to a count, so a
+publisher that waits for "two subscribers" may start before the one it needs is matched.
+"""
+
+from __future__ import annotations
+
+import time
+
+
+def parse_endpoint_list(entries, what: str) -> dict[str, tuple[str, ...]]:
+    """``["TOPIC=NODE", ...]`` (a string-array parameter) -> {topic: (node names)}."""
+    out: dict[str, list[str]] = {}
+    for entry in entries:
+        topic, sep, node = str(entry).partition("=")
+        if not sep or not topic.startswith("/") or not node:
+            raise ValueError(f"{what}: {entry!r} is not TOPIC=NODE (e.g. /clock=wing_kinematics)")
+        out.setdefault(topic, []).append(node)
+    return {k: tuple(v) for k, v in out.items()}
+
+
+def unmatched_endpoints(node, topic: str, entity, required_nodes, side: str) -> str | None:
+    """Why ``entity`` (our publisher when ``side`` is "subscribers", our subscription when it is
+    "publishers") is not yet matched with the named nodes' endpoints on ``topic``; None when it is.
+
+    Counting matches is not enough: any other node on the domain (a second recorder, a
+    ``ros2 topic echo``) adds one. So: every named node must have an endpoint on the topic in the
+    ROS graph, and our entity must be matched with every discovered endpoint that it can match
+    (compatible QoS) - then the named ones are among the matched.
+    """
+    from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+    if side == "subscribers":
+        infos = node.get_subscriptions_info_by_topic(topic)
+        matched = entity.get_subscription_count()
+        compatible = [i for i in infos
+                      if qos_check_compatible(entity.qos_profile, i.qos_profile)[0] != QoSCompatibility.ERROR]
+    else:
+        infos = node.get_publishers_info_by_topic(topic)
+        matched = entity.get_publisher_count()
+        compatible = [i for i in infos
+                      if qos_check_compatible(i.qos_profile, entity.qos_profile)[0] != QoSCompatibility.ERROR]
+    present = {i.node_name for i in infos}
+    missing = [n for n in required_nodes if n not in present]
+    if missing:
+        return f"{side} of {topic}: no endpoint of {', '.join(missing)} yet"
+    if matched < len(compatible):
+        return f"{side} of {topic}: {matched} of {len(compatible)} discovered endpoints matched"
+    return None
+
+
+def declare_required_subscribers(node, default) -> dict[str, tuple[str, ...]]:
+    """The ``required_subscribers`` parameter (string array ``TOPIC=NODE``) of a node."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    value = node.declare_parameter("required_subscribers", list(default), ParameterDescriptor(
+        description="TOPIC=NODE: nodes whose subscriptions must be matched before the first publish",
+        read_only=True)).value
+    return parse_endpoint_list(value, "required_subscribers")
+
+
+def wait_for_named_subscribers(node, publishers: dict, required: dict, timeout_s: float) -> list[str]:
+    """Wait (sleeping; the graph is discovered by the middleware's own threads) until each
+    publisher in ``publishers`` ({topic: publisher}) is matched with the ``required`` nodes'
+    subscriptions ({topic: names}); what is still missing after ``timeout_s`` (empty: all)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = [why for topic, names in required.items()
+                   if (why := (unmatched_endpoints(node, topic, publishers[topic], names, "subscribers")
+                               if topic in publishers else f"{topic} is not published by this node"))]
+        if not missing or time.monotonic() > deadline:
+            return missing
+        time.sleep(0.02)
