@@ -43,6 +43,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     'demo': ('insect_sim.cli.demo',
              'the main job end to end: analysis vs the paper, a recorded bus run with disturbances, '
              'online + offline identification, and a markdown report with plots'),
+    'sweep': ('insect_sim.cli.sweep',
+              'stability over a grid of insect parameters (trim, derivatives, eigenmodes; with '
+              '--identify the rigid-body difference), as tasks on Dask; CSV, JSON and maps'),
     'bench': ('insect_sim.cli.bench',
               'benchmarks that print figures: analysis, dynamics, bus, recorder'),
 }
