@@ -1,8 +1,9 @@
 """The layers of docs/ARCHITECTURE.md, checked on the source: every module's imports, read with
 ast (nothing is imported or run), against the rules of its layer.
 
-- insect_aero, insect_stability (the pure libraries) and insect_sim.dynamics (the pure body +
-  wing dynamics) import no ROS (rclpy, rosidl, message packages) and no mcap;
+- insect_aero, insect_stability (the pure libraries), insect_sim.dynamics (the pure body +
+  wing dynamics) and insect_sim.sweep (what sweep workers run) import no ROS (rclpy, rosidl,
+  message packages) and no mcap;
 - the two libraries import nothing from insect_sim, and insect_aero nothing from
   insect_stability;
 - insect_sim.recording.bag_io (the MCAP file layer) imports no rclpy.
@@ -74,10 +75,10 @@ def in_layer(prefixes) -> list[str]:
 def test_the_layers_are_found():
     # the rules below must have something to check: the layout is the one documented
     assert {'insect_aero.blade_element', 'insect_stability.offline', 'insect_sim.dynamics.body_wing',
-            'insect_sim.graph.contract', 'insect_sim.recording.bag_io'} <= set(MODULES)
+            'insect_sim.graph.contract', 'insect_sim.recording.bag_io', 'insect_sim.sweep.task'} <= set(MODULES)
 
 
-@pytest.mark.parametrize('module', in_layer(LIBRARIES + ('insect_sim.dynamics',)))
+@pytest.mark.parametrize('module', in_layer(LIBRARIES + ('insect_sim.dynamics', 'insect_sim.sweep')))
 def test_pure_layers_import_no_ros_and_no_mcap(module):
     bad = top(imported_modules(MODULES[module], module)) & (ROS | MCAP)
     assert not bad, f'{MODULES[module]}: imports {sorted(bad)} (a pure layer: docs/ARCHITECTURE.md)'

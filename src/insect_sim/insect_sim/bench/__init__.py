@@ -13,4 +13,6 @@ BENCHMARKS: dict[str, tuple[str, str, str]] = {
             "lock-step steps per second of the node graph against the in-process coupled scheme"),
     "recorder": ("insect_sim.bench.recorder", "bench_recorder",
                  "recorder throughput against the raw mcap writer, and its lock-step overhead"),
+    "sweep": ("insect_sim.bench.sweep", "bench_sweep",
+              "sweep points per second on 1 and 2 Dask workers and the scaling efficiency"),
 }

@@ -24,7 +24,7 @@ from insect_stability.sweep import BaseInsect, SweepPoint, SweepPointError
 from .task import reference_point, run_point, run_reference
 
 #: how long to wait for an existing scheduler to answer
-CONNECT_TIMEOUT_S = 10.0
+CONNECT_TIMEOUT_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -66,11 +66,36 @@ def sweep_client(scheduler: str | None = None, workers: int | None = None) -> It
         return
     n = workers if workers is not None else default_workers()
     # processes, one thread each: the analysis holds the GIL, and a worker that dies takes
-    # only its own task; no dashboard (no port to collide with other runs on the machine);
+    # only its own task; the scheduler's HTTP server (no dashboard: bokeh is not installed)
+    # on a free port, not on 8787 where another run may be;
     # the workers' logs silenced: a failed point is reported once, by run_sweep's caller
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+    with _local_worker_environment():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    with cluster, Client(cluster) as client:
         yield client, f"LocalCluster of {n} worker process{'es' if n != 1 else ''} x 1 thread"
+
+
+#: distributed's default MALLOC_TRIM_THRESHOLD_=65536 for its workers (it returns freed memory
+#: to the system early) makes the many small numpy arrays of a point's analysis cost about 1.5x
+#: (measured here: 0.08 s -> 0.12 s a point in one process); the workers keep glibc's default
+_WORKER_ENVIRONMENT = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
+@contextlib.contextmanager
+def _local_worker_environment():
+    """The workers' environment as above; and this process's environment as it was (the nanny
+    writes its pre-spawn variables, e.g. OMP_NUM_THREADS=1, into os.environ, where every later
+    child of this process would inherit them)."""
+    import dask
+    before = dict(os.environ)
+    try:
+        with dask.config.set(_WORKER_ENVIRONMENT):
+            yield
+    finally:
+        for key in set(os.environ) - set(before):
+            del os.environ[key]
+        os.environ.update(before)
 
 
 def _reason(point: SweepPoint, future) -> str:
