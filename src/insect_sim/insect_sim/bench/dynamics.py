@@ -16,18 +16,21 @@ from a cached geometry, and one held-load RK4 step (``stepper.rk4_step``).  One 
 from __future__ import annotations
 
 import argparse
+
 import json
 import sys
 import time
 
 import numpy as np
 
+from insect_sim.cli.arguments import int_range, positive_float
+
 
 def node_function_loop(system, y0, steps: int, strategy: str = "midpoint") -> np.ndarray:
     """The per-step arithmetic of the node graph in one process: wing_angles (kinematics node)
     -> aero_sample (aero node) -> advance (dynamics node); returns the final state."""
     from insect_aero.kinematics import wing_angles
-    from .stepper import advance, aero_sample, kinematics_time_s
+    from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
     y = np.asarray(y0, dtype=float)
     dt = system.dt_s
     for k in range(steps):
@@ -141,8 +144,8 @@ def bench_dynamics(args: argparse.Namespace) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--insect", default="hoverfly")
-    parser.add_argument("--wingbeats", type=float, default=10.0)
-    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--wingbeats", type=positive_float, default=10.0)
+    parser.add_argument("--batch", type=int_range(1), default=64)
     parser.add_argument("--json", action="store_true")
 
 

@@ -4,7 +4,10 @@ clock watcher)."""
 
 from __future__ import annotations
 
+import sys
 import time
+from contextlib import contextmanager
+from pathlib import Path
 
 
 def wait_for_subscribers(node, publishers_and_counts, timeout_s: float, executor=None) -> bool:
@@ -51,20 +54,62 @@ def spin_until(executor, stop: StopFlag, done=lambda: False, poll_s: float = 0.0
         executor.spin_once(timeout_sec=poll_s)
 
 
+class ParameterError(ValueError):
+    """A node parameter with a bad value; the message is ``parameter <name>: <reason>``."""
+
+
+@contextmanager
+def parameter_value(name: str, *errors: type[Exception]):
+    """Turn the domain error (``ValueError`` by default, e.g. InsectParameterError) raised while
+    a parameter's value is interpreted into a :class:`ParameterError` naming the parameter."""
+    try:
+        yield
+    except (errors or (ValueError,)) as error:
+        raise ParameterError(f"parameter {name}: {error}") from None
+
+
+def _bad_parameter_message(error: Exception) -> str:
+    """One line for an rclpy parameter exception (range, type) or a :class:`ParameterError`.
+
+    rclpy's exceptions read ``<message>: <parameter name>``; the name is put first."""
+    text = " ".join(str(error).split())
+    if isinstance(error, ParameterError) or ": " not in text:
+        return text
+    message, name = text.rsplit(": ", 1)
+    return f"parameter {name}: {message.replace(' for parameter.', '.')}"
+
+
 def run_nodes(make_nodes, args=None, done=None) -> int:
     """The ``main()`` of a node process: init rclpy with our signal handling, build the nodes,
     spin them on one EventsExecutor until SIGINT/SIGTERM or ``done(nodes)``; call each node's
     ``on_shutdown(signalled=...)`` if it has one; return the exit code (``exit_code`` of the
-    first node that has one, else 0)."""
+    first node that has one, else 0). A node that refuses a parameter value (rclpy's range and
+    type checks, or :class:`ParameterError`) ends the process with one ERROR line and status 2."""
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+
     stop = StopFlag().install()
     code = 0
-    with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
-        nodes = list(make_nodes())
+    try:
+        ros = rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except rclpy_implementation.RCLError as error:
+        # --ros-args that rcl cannot parse (rcl has logged "Failed to parse global arguments")
+        reason = " ".join(str(error).split(", at ")[0].split())
+        print(f"{Path(sys.argv[0]).stem or 'node'}: error: --ros-args: {reason}", file=sys.stderr)
+        return 2
+    with ros:
+        try:
+            nodes = list(make_nodes())
+        except (ParameterError, ParameterException) as error:
+            # a bad parameter: one ERROR line naming it, exit status 2, no traceback
+            rclpy.logging.get_logger(Path(sys.argv[0]).stem or "node").error(
+                _bad_parameter_message(error))
+            return 2
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)

@@ -24,7 +24,8 @@ from insect_aero.nondim import reference_scales
 from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
-from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
 from insect_sim.graph.sim_setup import declare_insect
 
 
@@ -56,7 +57,8 @@ class AeroNode(Node):
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
                 read_only=True)).value
-        self._insect = load_insect(insect_name)
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._model = wing_model(self._insect)
         self._scales = reference_scales(self._insect)
         self._pending_kin: dict[int, WingKinematics] = {}
@@ -70,6 +72,8 @@ class AeroNode(Node):
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
         self._wrench = WrenchStamped()
         self._wrench.header.frame_id = "base_link"
+        # by name, not only by count: another subscriber on the domain must not stand in for ours
+        self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
         self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
         self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._ready = False
@@ -93,6 +97,9 @@ class AeroNode(Node):
             # the dynamics node (and a recorder) on the wrench; only a recorder on the breakdown
             wait_for_subscribers(self, [(self._pub_wrench, self._min_subscribers),
                                         (self._pub, self._min_subscribers - 1)], timeout_s=30.0)
+            publishers = {TOPIC_WRENCH: self._pub_wrench, TOPIC_LOADS: self._pub}
+            for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
             self._ready = True
         loads = self.compute(kin, state)
         # the wrench first: it is what the dynamics node waits for

@@ -1,7 +1,9 @@
 """Stability estimator node: identifies A online from the body-state stream and the disturbance
 events, and publishes the eigenmodes whenever the estimate updates (once per wingbeat after
 enough data) on ``/insect/stability/identified``, with the fit quality and a converged flag.
-The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
+A body state with status "diverged" (the dynamics node's last, when the run diverged) ends
+the estimate: the last report is republished with ``converged`` false, and no later one is
+converged. The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
 code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
 
 A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
@@ -16,11 +18,13 @@ import sys
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
+from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
-from insect_sim.graph.process import run_nodes
+from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
@@ -29,7 +33,7 @@ from insect_stability.derivatives import compute_derivatives
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
 from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
                                              METHODS, OnlineEstimator)
-from insect_stability.trim import solve_trim
+from insect_stability.trim import TrimError, solve_trim
 
 
 def eigenmode_msgs(analysis: EigenAnalysis) -> list[Eigenmode]:
@@ -73,9 +77,13 @@ class EstimatorNode(Node):
         min_events = self.declare_parameter("min_events", DEFAULT_MIN_EVENTS, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
-        self._insect = load_insect(insect_name)
+        if method not in METHODS:
+            raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
+        with parameter_value("insect"):
+            self._insect = load_insect(insect_name)
         self._scales = reference_scales(self._insect)
-        trim = solve_trim(self._insect).require()
+        with parameter_value("insect", TrimError):
+            trim = solve_trim(self._insect).require()
         derivatives = compute_derivatives(self._insect, trim).derivatives
         self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
                                                    source="derivatives")
@@ -88,17 +96,39 @@ class EstimatorNode(Node):
         self.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS)
         self._published_derivatives = False
         self.last_estimate = None
+        self._last_analysis = None
+        #: the step at which the dynamics node reported divergence (None: it did not)
+        self.diverged_at: int | None = None
         self.get_logger().info(f"estimator for {self._insect.name} ({method}); derivative-based eigenvalues "
                                f"(U/c): {np.round(self._derivative_analysis.eigenvalues_uc, 5).tolist()}")
 
     def _on_event(self, msg: DisturbanceEvent) -> None:
         self._estimator.add_event(msg.effective_step)
 
+    def _on_diverged(self, msg: BodyState) -> None:
+        """The run diverged: the estimate is not converged, whatever the fit said before (the
+        last report says so, with the last identified A)."""
+        self.diverged_at = msg.step_index
+        self.get_logger().error(f"the dynamics node reported divergence at step {msg.step_index}: "
+                                "the identified modes are not converged")
+        if self._last_analysis is not None:
+            estimate = self.last_estimate
+            self._pub_identified.publish(report_msg(self._last_analysis, self._insect.name,
+                                                    StabilityReport.SOURCE_IDENTIFIED, estimate.method,
+                                                    msg.header.stamp, estimate.fit_quality, False,
+                                                    estimate.n_samples))
+
     def _on_state(self, msg: BodyState) -> None:
+        if msg.status == BodyState.STATUS_DIVERGED:
+            if self.diverged_at is None:
+                self._on_diverged(msg)
+            return
         if not self._published_derivatives:
-            self._pub_derivatives.publish(report_msg(self._derivative_analysis, self._insect.name,
-                                                     StabilityReport.SOURCE_DERIVATIVES, "derivatives",
-                                                     msg.header.stamp))
+            # canonical CDR (zeroed padding): a report's layout varies, and the middleware would
+            # fill its alignment gaps with stale buffer bytes (insect_sim.graph.cdr)
+            self._pub_derivatives.publish(serialize_canonical(report_msg(
+                self._derivative_analysis, self._insect.name, StabilityReport.SOURCE_DERIVATIVES,
+                "derivatives", msg.header.stamp), serialize_message))
             self._published_derivatives = True
         # the deviation from the periodic orbit; the estimator keeps only its identification range
         self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
@@ -112,9 +142,12 @@ class EstimatorNode(Node):
         except ValueError:
             return
         self.last_estimate = estimate
-        self._pub_identified.publish(report_msg(analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED,
-                                                estimate.method, msg.header.stamp, estimate.fit_quality,
-                                                estimate.converged, estimate.n_samples))
+        self._last_analysis = analysis
+        converged = estimate.converged and self.diverged_at is None
+        self._pub_identified.publish(serialize_canonical(report_msg(
+            analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED, estimate.method,
+            msg.header.stamp, estimate.fit_quality, converged, estimate.n_samples),
+            serialize_message))
 
 
 def main(args=None) -> int:

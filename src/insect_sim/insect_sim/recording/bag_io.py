@@ -236,10 +236,10 @@ class BagReader:
         """BagError listing the bag's topics if any wanted topic is not in it."""
         unknown = [t for t in wanted if t not in self.topics]
         if unknown:
-            listing = '\n'.join(f'  {t}  ({info.type_name}, {info.message_count} messages)'
+            listing = '; '.join(f'{t} ({info.type_name}, {info.message_count} messages)'
                                 for t, info in sorted(self.topics.items()))
             raise BagError(f'{self.path}: no topic {", ".join(map(repr, unknown))} in the bag; '
-                           f'its topics are:\n{listing or "  (none)"}')
+                           f'its topics are: {listing or "(none)"}')
 
 
 class _Truncated(Exception):
@@ -460,7 +460,7 @@ def recover_bag(source: str | os.PathLike, destination: str | os.PathLike, *,
     if source.resolve() == destination.resolve():
         raise BagError(f'{destination}: the recovered copy must be a different file')
     if destination.exists() and not overwrite:
-        raise FileExistsError(f'{destination}: exists (use --overwrite to replace it)')
+        raise FileExistsError(f'{destination}: exists (use --force to replace it)')
     bag = open_bag(source, allow_unfinalised=True)
     with BagWriter(destination, overwrite=overwrite,
                    library=f'{LIBRARY} (recovered from {source.name})') as writer:
