@@ -419,6 +419,47 @@ add('bench-bus-insect', ('bench', 'bus', '--insects', 'nosuchinsect'), r"unknown
 add('bench-recorder-count-0', ('bench', 'recorder', '--count', '0'), r'--count: .*at least 1')
 add('bench-unknown', ('bench', 'nosuch'), r"invalid choice: 'nosuch'")
 
+# -- sweep (bad --vary text, fields, ranges, output directory, scheduler: refused before any task)
+SW = ('sweep', '--insect', 'hoverfly', '--out', '{tmp}/sw')
+SWV = (*SW, '--vary', 'wingbeat_frequency_hz=150:170:2')
+for value, reason in (('wingbeat_frequency_hz:150:170:2', 'expected FIELD=LO:HI:N'),
+                      ('=150:170:2', 'expected FIELD=LO:HI:N'),
+                      ('wingspan_mm=1:2:2', "unknown field 'wingspan_mm'"),
+                      ('mass_mg=20:30', 'expected LO:HI:N'),
+                      ('mass_mg=20:30:0', 'N must be at least 1'),
+                      ('mass_mg=20:30:-2', 'N must be at least 1'),
+                      ('mass_mg=20:30:2.5', "N '2.5' is not a whole number"),
+                      ('mass_mg=30:20:2', 'LO 30 is above HI 20'),
+                      ('mass_mg=20:20:3', 'LO equals HI, so N must be 1'),
+                      ('mass_mg=nan:20:2', 'LO must be finite'),
+                      ('mass_mg=20:inf:2', 'HI must be finite'),
+                      ('mass_mg=abc:20:2', "LO 'abc' is not a number")):
+    add(f'sweep-vary-{value}', (*SW, '--vary', value), rf"--vary '{re.escape(value)}': .*{reason}",
+        not_written=('sw',))
+add('sweep-vary-twice', (*SWV, '--vary', 'wingbeat_frequency_hz=1:2:2'),
+    r"--vary: field 'wingbeat_frequency_hz' is given more than once", not_written=('sw',))
+add('sweep-vary-too-many-points', (*SW, '--vary', 'mass_mg=20:30:1000', '--vary', 'wing_length_mm=9:10:1000'),
+    r'--vary: 1000000 points is more than the limit', not_written=('sw',))
+add('sweep-workers-0', (*SWV, '--workers', '0'), r'--workers: .*at least 1', not_written=('sw',))
+add('sweep-workers-and-scheduler', (*SWV, '--workers', '2', '--scheduler', 'tcp://127.0.0.1:9'),
+    r'--scheduler: not allowed with argument --workers', not_written=('sw',))
+add('sweep-insect-unknown', ('sweep', '--insect', 'nosuchinsect', '--out', '{tmp}/sw', '--vary', 'mass_mg=20:30:2'),
+    r"--insect: unknown insect 'nosuchinsect'", not_written=('sw',))
+add('sweep-insect-missing-file', ('sweep', '--insect', '{tmp}/missing.yaml', '--out', '{tmp}/sw',
+                                  '--vary', 'mass_mg=20:30:2'),
+    r'--insect: {tmp}/missing\.yaml: no such file', not_written=('sw',))
+add('sweep-insect-yaml', ('sweep', '--insect', '{yaml}', '--out', '{tmp}/sw', '--vary', 'mass_mg=20:30:2'),
+    rf'{YAML_FILE}: table1\.mass_mg: ', t1('mass_mg', '0.0273'), not_written=('sw',))
+add('sweep-out-existing', (*SWV[:-3], '{tmp}/old', *SWV[-2:]),
+    r'--out {tmp}/old: exists \(use --force to replace it\)', existing=('old/sweep.csv',))
+add('sweep-out-missing-dir', (*SWV[:-3], '{tmp}/nodir/sw', *SWV[-2:]),
+    r'--out {tmp}/nodir/sw: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('sweep-out-is-file', (*SWV[:-3], '{tmp}/old.csv', *SWV[-2:]),
+    r'--out {tmp}/old\.csv: exists and is not a directory', existing=('old.csv',))
+add('sweep-out-unwritable', (*SWV[:-3], '/proc/sweep', *SWV[-2:]), r'--out /proc/sweep: ')
+add('sweep-scheduler-unreachable', (*SWV, '--scheduler', 'tcp://127.0.0.1:9'),
+    r'--scheduler tcp://127\.0\.0\.1:9: cannot connect', not_written=('sw',))
+
 # -- smoke
 add('smoke-count-0', ('smoke', '--count', '0'), r'--count: .*at least 1')
 add('smoke-timeout-nan', ('smoke', '--timeout', 'nan'), r'--timeout: .*finite')

@@ -303,6 +303,16 @@ def load_insect(name_or_path: str | Path) -> InsectParams:
     Raises :class:`InsectParameterError` (a ``ValueError``) for an unknown name, an unreadable
     or malformed file, or a non-physical value; the message names the field and the reason.
     """
+    data, origin = read_insect_file(name_or_path)
+    return insect_from_mapping(data, origin=origin)
+
+
+def read_insect_file(name_or_path: str | Path) -> tuple[Any, str]:
+    """The parsed, not yet validated, content of a built-in insect's or a user's file and the
+    file's path (for :func:`insect_from_mapping`; a sweep writes its fields into a copy).
+
+    Raises :class:`InsectParameterError` for an unknown name or an unreadable or malformed file.
+    """
     text_name = str(name_or_path)
     if text_name in BUILTIN_INSECTS:
         path = builtin_insect_path(text_name)
@@ -331,4 +341,4 @@ def load_insect(name_or_path: str | Path) -> InsectParams:
         raise InsectParameterError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
         raise InsectParameterError(_yaml_error(path, exc)) from None
-    return insect_from_mapping(data, origin=str(path))
+    return data, str(path)

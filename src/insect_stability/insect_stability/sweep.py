@@ -24,10 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
-from insect_aero.insects import (BUILTIN_INSECTS, InsectParameterError, InsectParams,
-                                 builtin_insect_path, insect_from_mapping, load_insect)
+from insect_aero.insects import (InsectParameterError, InsectParams, insect_from_mapping,
+                                 read_insect_file)
 
 from .analysis import analyse_insect
 from .derivatives import DERIVATIVE_NAMES
@@ -112,15 +110,12 @@ def variable_fields(base: BaseInsect) -> tuple[str, ...]:
 
 
 def load_base(name_or_path: str | Path) -> BaseInsect:
-    """The base insect (built-in name or YAML path), validated as ``load_insect`` validates it.
+    """The base insect (built-in name or YAML path), read and validated as ``load_insect`` does.
 
     Raises :class:`insect_aero.insects.InsectParameterError` naming the file and the reason.
     """
-    params = load_insect(name_or_path)           # every check of a file, and its message
-    text_name = str(name_or_path)
-    path = builtin_insect_path(text_name) if text_name in BUILTIN_INSECTS else Path(text_name)
-    mapping = yaml.safe_load(path.read_text(encoding="utf-8"))
-    return BaseInsect(params, mapping, str(path))
+    mapping, origin = read_insect_file(name_or_path)
+    return BaseInsect(insect_from_mapping(mapping, origin=origin), mapping, origin)
 
 
 def parse_vary(text: str, fields: tuple[str, ...]) -> Vary:
@@ -200,7 +195,7 @@ def point_mapping(base: Mapping[str, Any], values) -> dict:
 def insect_at(base: BaseInsect, point: SweepPoint) -> InsectParams:
     """The validated insect of a grid point (raises ``InsectParameterError`` naming the field)."""
     return insect_from_mapping(point_mapping(base.mapping, point.values),
-                               origin=f"{base.origin} at {point.key}")
+                               origin=Path(base.origin).name)
 
 
 def _num(x) -> float | None:

@@ -26,6 +26,8 @@ from pathlib import Path
 
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError
 
+from insect_sim.cli.arguments import UsageError, check_output_dir, int_range
+
 PROG = "insect-hover sweep"
 STABILITY_MAP = "stability_map.png"
 RIGID_BODY_PLOT = "rigid_body.png"
@@ -44,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="address of a running dask scheduler (e.g. tcp://host:8786) whose "
                             "workers have this project installed")
-    where.add_argument("--workers", type=int, metavar="N",
+    where.add_argument("--workers", type=int_range(1), metavar="N",
                        help="worker processes of the local cluster (default: one per core)")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory for the results (new)")
     parser.add_argument("--force", action="store_true", help="write into DIR even if it exists")
@@ -56,7 +58,8 @@ def _fail(message: str) -> int:
 
 
 def _check_out(out: Path, force: bool) -> str | None:
-    """Why ``--out`` cannot be used, or None."""
+    """Why ``--out`` cannot be used, or None: it is a new directory (or, with ``force``, an
+    existing one) in a directory that exists and can be written."""
     if out.exists() and not out.is_dir():
         return f"--out {out}: exists and is not a directory"
     if out.exists() and not force:
@@ -64,6 +67,10 @@ def _check_out(out: Path, force: bool) -> str | None:
     parent = out.absolute().parent
     if not parent.is_dir():
         return f"--out {out}: directory {parent} does not exist"
+    try:
+        check_output_dir(out, "--out", force=True)      # writable (a real write, as root too)
+    except UsageError as error:
+        return str(error)
     return None
 
 
@@ -181,8 +188,6 @@ def _execute(args, base, points, references):
 def run(args: argparse.Namespace) -> int:
     from insect_stability.sweep import (SweepError, load_base, make_grid, parse_vary,
                                         result_columns, variable_fields)
-    if args.workers is not None and args.workers < 1:
-        return _fail(f"--workers: must be at least 1, got {args.workers}")
     out = Path(args.out)
     problem = _check_out(out, args.force)
     if problem:
