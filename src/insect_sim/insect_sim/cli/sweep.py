@@ -95,10 +95,10 @@ class Progress:
                 f"{self.failed} failed, {rate:.2f}/s")
 
     def message(self, text: str) -> None:
+        """A line above the bar (the next :meth:`update` draws the bar again)."""
         if self.tty:
             self.stream.write("\r\033[K")
         self.stream.write(text + "\n")
-        self.update(self.done, self.failed)
 
     def update(self, done: int, failed: int) -> None:
         self.done, self.failed = done, failed
