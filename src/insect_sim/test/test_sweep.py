@@ -167,17 +167,23 @@ def test_sweep_with_identification_on_a_local_cluster(tmp_path, hoverfly):
 
 def test_sweep_on_an_existing_scheduler(tmp_path, hoverfly):
     """--scheduler: the tasks run on a cluster this test started; its workers never imported
-    rclpy."""
-    from distributed import Client, LocalCluster
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-            Client(cluster) as client:
+    rclpy; this process's environment is as it was (the nanny writes into os.environ)."""
+    import os
+    environment = dict(os.environ)
+    from insect_sim.sweep.runner import sweep_client
+    # the runner's own LocalCluster: it leaves this process's environment as it was
+    with sweep_client(workers=2) as (client, _):
+        address = client.scheduler.address
         out = tmp_path / "sweep"
         proc = _sweep("--insect", "hoverfly", "--vary", "wingbeat_frequency_hz=150:170:2",
                       "--vary", "wing_mass_fraction=0.001:0.003:2",
-                      "--scheduler", cluster.scheduler_address, "--out", str(out))
+                      "--scheduler", address, "--out", str(out))
         assert proc.returncode == 0, proc.stderr
-        assert f"scheduler {cluster.scheduler_address} (2 workers)" in proc.stdout
+        assert f"scheduler {address} (2 workers)" in proc.stdout
         assert set(client.run(lambda: "rclpy" in sys.modules).values()) == {False}
+        # glibc's own trim threshold in the workers, not distributed's 65536 (runner.py)
+        assert set(client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_")).values()) == {None}
+    assert dict(os.environ) == environment
     rows = read_table(out / "sweep.csv")
     assert [r["ok"] for r in rows] == [True] * 4
     for point, row in zip(make_grid([_vary(hoverfly, "wingbeat_frequency_hz=150:170:2"),
