@@ -102,11 +102,13 @@ class HoverAnalysis:
 
 
 def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
-                   with_paper_check: bool = True) -> HoverAnalysis:
+                   with_paper_check: bool = True, with_control: bool = True) -> HoverAnalysis:
     """Run the pipeline for one insect (a built-in name, a YAML path, or parameters).
 
     ``paper_name`` selects the paper's values to compare with; it defaults to the name when a
     built-in name is given (a user's file is never matched to the paper by its 'name' field).
+    ``with_control`` False leaves out the control derivatives (``control`` None), which a
+    stability sweep does not use.
     Raises :class:`insect_aero.insects.InsectParameterError` for an unknown name or a bad file.
     """
     if isinstance(insect, str):
@@ -128,7 +130,7 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     t1 = time.perf_counter()
     derivatives = compute_derivatives(insect, trim).derivatives
     t2 = time.perf_counter()
-    control = compute_control_derivatives(insect, trim)
+    control = compute_control_derivatives(insect, trim) if with_control else None
     t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1
     eigen = analyse_derivatives(derivatives, scales, source="derivatives")

@@ -236,7 +236,7 @@ def analyse_point(base: BaseInsect, point: SweepPoint) -> tuple[dict, dict]:
         insect = insect_at(base, point)
     except InsectParameterError as error:
         raise SweepPointError.at(point, error) from None
-    analysis = analyse_insect(insect, with_paper_check=False)
+    analysis = analyse_insect(insect, with_paper_check=False, with_control=False)
     if not analysis.ok:
         raise SweepPointError.at(point, analysis.error)
     return analysis_row(point, analysis), eigen_to_json(analysis.eigen)
