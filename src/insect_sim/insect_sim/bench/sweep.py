@@ -6,8 +6,11 @@ process without Dask, then on a LocalCluster of 1 and of 2 worker processes, and
 efficiency (points/s on 2 workers) / (2 x points/s on 1 worker); the aim is >= 0.8 on 2 cores.
 Each cluster first runs a warm-up point per worker (imports), which is not timed; the cluster
 start-up is printed apart. The timed sweeps alternate between the clusters, ``--repeat`` times,
-and the best of each is reported with all of them beside it. The load average before and after is printed: other
-processes on the machine take cores from the workers and lower the efficiency.
+and the best of each is reported with all of them beside it, and with ``cpu_share``, the workers'
+CPU time over (workers x wall time) in that run: below 1, the workers waited for a core. The
+load average before and after is printed: other processes on the machine take cores from the
+workers and move the efficiency either way (on a loaded machine more worker processes also get a
+larger share of the cores, so an efficiency above 1 is possible there).
 Registered as ``insect-hover bench sweep``; also ``python3 -m insect_sim.bench.sweep``.
 """
 
@@ -42,7 +45,8 @@ def _grid(count: int, offset_hz: float = 0.0):
 
 
 def _timed_clusters(base, points, warm, identify: bool, repeat: int) -> dict:
-    """{workers: (start-up s, [wall s of each repeat], failed points)}: one LocalCluster per
+    """{workers: (start-up s, [wall s of each repeat], failed points, CPU share of the best
+    run)}: one LocalCluster per
     worker count, all open at once, the timed sweeps alternating between them so that a burst
     of load from other processes falls on both."""
     from insect_sim.sweep.runner import run_sweep, sweep_client
@@ -56,14 +60,20 @@ def _timed_clusters(base, points, warm, identify: bool, repeat: int) -> dict:
             run_sweep(client, base, warm[:n], identify)
             clients[n] = client
         walls = {n: [] for n in WORKER_COUNTS}
+        shares = {n: [] for n in WORKER_COUNTS}
         failed = {}
         for _ in range(repeat):
             for n, client in clients.items():
                 t1 = time.perf_counter()
                 outcomes, _ = run_sweep(client, base, points, identify)
-                walls[n].append(time.perf_counter() - t1)
+                wall = time.perf_counter() - t1
+                walls[n].append(wall)
+                # the share of its n cores the sweep got: the workers' CPU time over n x wall
+                cpu = sum(o.result["cpu_s"] for o in outcomes if o.ok)
+                shares[n].append(cpu / (n * wall))
                 failed[n] = sum(not o.ok for o in outcomes)
-    return {n: (startup[n], walls[n], failed[n]) for n in WORKER_COUNTS}
+    return {n: (startup[n], walls[n], failed[n], shares[n][walls[n].index(min(walls[n]))])
+            for n in WORKER_COUNTS}
 
 
 def bench_sweep(args: argparse.Namespace | None = None) -> int:
@@ -94,16 +104,16 @@ def bench_sweep(args: argparse.Namespace | None = None) -> int:
     print(f"sweep benchmark: {count} hoverfly points ({kind}); best of {repeat} "
           f"(all wall times in parentheses)")
     print(f"{'run':>22}  {'start-up_s':>10}  {'wall_s':>8}  {'points/s':>9}  {'speed-up':>8}  "
-          f"{'efficiency':>10}  {'failed':>6}  runs_s")
+          f"{'efficiency':>10}  {'cpu_share':>9}  {'failed':>6}  runs_s")
     print(f"{'in-process, no Dask':>22}  {'':>10}  {min(serial):8.2f}  {count / min(serial):9.2f}  "
-          f"{'':>8}  {'':>10}  {'':>6}  ({', '.join(f'{w:.2f}' for w in serial)})")
+          f"{'':>8}  {'':>10}  {'':>9}  {'':>6}  ({', '.join(f'{w:.2f}' for w in serial)})")
     one = count / min(results[1][1])
     for n in WORKER_COUNTS:
-        startup, walls, failed = results[n]
+        startup, walls, failed, share = results[n]
         rate = count / min(walls)
         print(f"{f'LocalCluster {n} worker' + ('s' if n > 1 else ''):>22}  {startup:10.2f}  "
               f"{min(walls):8.2f}  {rate:9.2f}  {rate / one:8.2f}  {rate / (n * one):10.2f}  "
-              f"{failed:6d}  ({', '.join(f'{w:.2f}' for w in walls)})")
+              f"{share:9.2f}  {failed:6d}  ({', '.join(f'{w:.2f}' for w in walls)})")
     efficiency = (count / min(results[2][1])) / (2 * one)
     verdict = "meets" if efficiency >= TARGET_EFFICIENCY else "BELOW"
     print(f"scaling efficiency on 2 workers: {efficiency:.2f} ({verdict} the {TARGET_EFFICIENCY} aim); "

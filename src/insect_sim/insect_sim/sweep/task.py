@@ -56,15 +56,16 @@ def identification(point: SweepPoint, base: BaseInsect) -> tuple[dict, dict]:
 
 def run_point(point: SweepPoint, base: BaseInsect, identify: bool = False) -> dict:
     """One task: ``{"row": flat row, "eigen": modes, "identification": detail or None,
-    "compute_s": wall time on the worker, "pid": the worker's process}``."""
-    t0 = time.perf_counter()
+    "compute_s": wall time on the worker, "cpu_s": its CPU time, "pid": the worker's process}``."""
+    t0, cpu0 = time.perf_counter(), time.process_time()
     row, eigen = analyse_point(base, point)
     detail = None
     if identify:
         columns, detail = identification(point, base)
         row.update(columns)
     return {"row": row, "eigen": eigen, "identification": detail,
-            "compute_s": time.perf_counter() - t0, "pid": os.getpid()}
+            "compute_s": time.perf_counter() - t0, "cpu_s": time.process_time() - cpu0,
+            "pid": os.getpid()}
 
 
 def reference_point(name: str) -> SweepPoint:
