@@ -193,7 +193,8 @@ class _Probe:
 
 
 def _run(specs, env, lines):
-    launcher = Launcher(specs, env=env, echo=lines.append)
+    # the stall report is a hang guard here (a loaded machine may pause the graph for a while)
+    launcher = Launcher(specs, env=env, echo=lines.append, stall_timeout_s=600.0)
     box = {}
     thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=600)), daemon=True)
     thread.start()

@@ -97,7 +97,8 @@ class BusProbe:
 
 
 def _run_launcher(specs, env):
-    launcher = Launcher(specs, env=env, echo=lambda line: None, stop_timeout_s=HANG_GUARD_S)
+    launcher = Launcher(specs, env=env, echo=lambda line: None, stop_timeout_s=HANG_GUARD_S,
+                        stall_timeout_s=HANG_GUARD_S)
     box = {}
     thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run()), daemon=True)
     thread.start()
@@ -215,8 +216,8 @@ def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
         # each run in its own domain: nothing of the first run's graph can reach the second
         env = {**ros_env, "ROS_DOMAIN_ID": str(ros_domains())}
         # the run ends by itself after `steps`; the timeout is a hang guard
-        result = Launcher(specs, env=env, echo=lambda line: None,
-                          stop_timeout_s=HANG_GUARD_S).run(timeout_s=3 * HANG_GUARD_S)
+        result = Launcher(specs, env=env, echo=lambda line: None, stop_timeout_s=HANG_GUARD_S,
+                          stall_timeout_s=HANG_GUARD_S).run(timeout_s=3 * HANG_GUARD_S)
         assert result.exit_code == 0, result.message
         runs.append(_bag_states(path))
         payloads.append(_bag_payloads(path))
