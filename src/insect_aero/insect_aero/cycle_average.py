@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blade_element import BodyMotion, WingModel, both_wing_loads
+from .blade_element import BodyMotion, Loads, WingModel, both_wing_loads
 from .kinematics import WingKinematicsParams, wing_angles
 from .nondim import ReferenceScales
 from .wing_frames import wing_frames
@@ -42,15 +42,47 @@ def sample_times(kin: WingKinematicsParams, n_phase: int = DEFAULT_PHASES) -> np
     return (np.arange(n_phase) + 0.5) / n_phase * kin.period_s
 
 
-def mean_coefficients(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
-                      u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
-                      n_phase: int = DEFAULT_PHASES) -> MeanCoefficients:
-    """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q)."""
+@dataclass(frozen=True)
+class MeanBreakdown:
+    """Cycle means of the translational, rotational and added-mass parts and of their sum."""
+
+    translational: MeanCoefficients
+    rotational: MeanCoefficients
+    added_mass: MeanCoefficients
+    total: MeanCoefficients
+
+    def part(self, name: str) -> MeanCoefficients:
+        return getattr(self, name)
+
+
+#: the parts of :class:`MeanBreakdown` (those of ``blade_element.WingLoadBreakdown``)
+LOAD_PARTS = ("translational", "rotational", "added_mass")
+
+
+def _mean(loads: Loads, scales: ReferenceScales) -> MeanCoefficients:
+    f = loads.force_n.mean(axis=0)
+    m = loads.moment_nm.mean(axis=0)
+    return MeanCoefficients(f[0] / scales.force_n, f[2] / scales.force_n, m[1] / scales.moment_nm)
+
+
+def mean_breakdown(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
+                   u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
+                   n_phase: int = DEFAULT_PHASES) -> MeanBreakdown:
+    """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q), per part.
+
+    The total is the mean of the summed loads (not the sum of the part means), so it is the
+    same floating-point number as :func:`mean_coefficients`."""
     angles = wing_angles(kin, sample_times(kin, n_phase))
     frames = wing_frames(angles, kin.stroke_plane_angle_rad)
     body = BodyMotion(u_m_s=u_nd * scales.velocity_m_s, w_m_s=w_nd * scales.velocity_m_s,
                       q_rad_s=q_nd / scales.time_s)
-    total = both_wing_loads(model, angles, body, frames).total
-    f = total.force_n.mean(axis=0)
-    m = total.moment_nm.mean(axis=0)
-    return MeanCoefficients(f[0] / scales.force_n, f[2] / scales.force_n, m[1] / scales.moment_nm)
+    loads = both_wing_loads(model, angles, body, frames)
+    return MeanBreakdown(_mean(loads.translational, scales), _mean(loads.rotational, scales),
+                         _mean(loads.added_mass, scales), _mean(loads.total, scales))
+
+
+def mean_coefficients(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
+                      u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
+                      n_phase: int = DEFAULT_PHASES) -> MeanCoefficients:
+    """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q)."""
+    return mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase).total

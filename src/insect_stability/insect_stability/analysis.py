@@ -16,11 +16,12 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from insect_aero.inflow import NO_INFLOW, InflowModel
 from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales, reference_scales
 
 from .approx_roots import ApproximateRoots, approximate_roots
-from .derivatives import StabilityDerivatives, compute_derivatives
+from .derivatives import DerivativeResult, StabilityDerivatives, compute_derivatives
 from .linear_model import EigenAnalysis, analyse_derivatives, eigen_to_json
 from .paper import PaperReproduction, eigen_from_paper_derivatives, paper_values
 from .trim import TrimResult, solve_trim
@@ -39,6 +40,8 @@ class HoverAnalysis:
     paper: dict
     error: str | None
     timings_s: dict = field(default_factory=dict)
+    inflow: InflowModel = NO_INFLOW
+    derivative_result: DerivativeResult | None = None   # series and breakdown behind ``derivatives``
 
     @property
     def ok(self) -> bool:
@@ -67,6 +70,8 @@ class HoverAnalysis:
         }
         if self.derivatives is not None:
             out["derivatives_nd"] = self.derivatives.as_dict()
+        if self.derivative_result is not None:
+            out["derivative_breakdown_nd"] = {k: v.as_dict() for k, v in self.derivative_result.breakdown.items()}
         if self.eigen is not None:
             eig = eigen_to_json(self.eigen)
             out.update({k: v for k, v in eig.items() if k != "source"})
@@ -78,13 +83,32 @@ class HoverAnalysis:
             out["paper"] = self.paper
         return out
 
+    def inflow_json_dict(self) -> dict:
+        """The inflow model, its induced velocity at trim (m/s and in U) and the momentum solves."""
+        t = self.trim
+        out = {"model": self.inflow.name, "label": self.inflow.label,
+               "induced_power_factor": self.inflow.induced_power_factor,
+               "induced_velocity_m_s": t.induced_velocity_m_s,
+               "induced_velocity_U": t.induced_velocity_m_s / self.scales.velocity_m_s,
+               "trim_momentum_residual_n": t.inflow_residual_n}
+        dr = self.derivative_result
+        if dr is not None and dr.induced_velocity_slopes is not None:
+            out["induced_velocity_slopes_U"] = dict(zip(("du", "dw", "dq"), dr.induced_velocity_slopes))
+            out["series_solver"] = {
+                s.variable: {"iterations": [int(i) for i in s.inflow_iterations],
+                             "max_abs_residual_n": float(max(abs(r) for r in s.inflow_residual_n)),
+                             "induced_velocity_m_s": [float(v) for v in s.induced_velocity_m_s]}
+                for s in dr.series}
+        return out
+
 
 def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
-                   with_paper_check: bool = True) -> HoverAnalysis:
+                   with_paper_check: bool = True, inflow: InflowModel = NO_INFLOW) -> HoverAnalysis:
     """Run the pipeline for one insect (a built-in name, a YAML path, or parameters).
 
     ``paper_name`` selects the paper's values to compare with; it defaults to the name when a
     built-in name is given (a user's file is never matched to the paper by its 'name' field).
+    ``inflow`` selects the induced-velocity model of trim and derivatives (``insect_aero.inflow``).
     Raises :class:`insect_aero.insects.InsectParameterError` for an unknown name or a bad file.
     """
     if isinstance(insect, str):
@@ -94,7 +118,7 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     timings = {}
     t0 = time.perf_counter()
     scales = reference_scales(insect)
-    trim = solve_trim(insect)
+    trim = solve_trim(insect, inflow=inflow)
     timings["trim"] = time.perf_counter() - t0
     paper = paper_values(paper_name) if paper_name else {}
     from_paper = None
@@ -102,16 +126,17 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
         from_paper = eigen_from_paper_derivatives(paper_name)
     if not trim.success:
         return HoverAnalysis(insect, paper_name, scales, trim, None, None, None, from_paper, paper,
-                             trim.message, timings)
+                             trim.message, timings, inflow)
     t1 = time.perf_counter()
-    derivatives = compute_derivatives(insect, trim).derivatives
+    derivative_result = compute_derivatives(insect, trim)
+    derivatives = derivative_result.derivatives
     t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1
     eigen = analyse_derivatives(derivatives, scales, source="derivatives")
     approx = approximate_roots(derivatives, scales)
     timings["eigen"] = time.perf_counter() - t2
     return HoverAnalysis(insect, paper_name, scales, trim, derivatives, eigen, approx, from_paper, paper,
-                         None, timings)
+                         None, timings, inflow, derivative_result)
 
 
 def relative_difference(ours: float, paper: float) -> float:

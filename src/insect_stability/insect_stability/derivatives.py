@@ -5,16 +5,24 @@ the wing kinematics held at trim), computes the cycle-mean X+, Z+, M+ with the q
 blade-element model, fits a cubic polynomial through the points (the paper fits curves to its
 CFD series, Fig. 5) and takes the local tangent at zero. The nine derivatives are those of
 Table 3; :mod:`insect_stability.linear_model` builds the system matrix (Eq. 28) from them.
+
+Breakdown: the fits are linear in the data, so the tangents of the translational, rotational
+and added-mass parts of the series (``insect_aero.cycle_average.LOAD_PARTS``) add up to the
+derivative (to rounding). With an inflow model the induced velocity is re-solved at every
+series point (so the derivative includes the inflow's response); the same series with the
+induced velocity frozen at its trim value gives the ``frozen_inflow`` derivatives, and the
+difference is the ``inflow_response``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from insect_aero.blade_element import WingModel, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, mean_coefficients
+from insect_aero.cycle_average import DEFAULT_PHASES, LOAD_PARTS, MeanCoefficients
+from insect_aero.inflow import InflowModel, mean_loads
 from insect_aero.insects import InsectParams
 from insect_aero.nondim import reference_scales
 
@@ -57,42 +65,97 @@ class Series:
     z_nd: np.ndarray
     m_nd: np.ndarray
     fit_rms: float                # RMS residual of the cubic fits (non-dimensional)
+    #: induced velocity (m/s) re-solved at each point; None without inflow
+    induced_velocity_m_s: np.ndarray | None = None
+    inflow_iterations: np.ndarray | None = None     # thrust evaluations of each momentum solve
+    inflow_residual_n: np.ndarray | None = None     # momentum residual (N) at each point
 
 
 @dataclass(frozen=True)
 class DerivativeResult:
     derivatives: StabilityDerivatives
     series: tuple[Series, Series, Series]
+    #: the derivatives of each load part (translational, rotational, added_mass); with an inflow
+    #: model also frozen_inflow (induced velocity held at trim) and inflow_response (the rest)
+    breakdown: dict = field(default_factory=dict)
+    inflow: InflowModel | None = None
+    #: d(v/U)/d(u+, w+, q+) of the induced velocity, from the same cubic fits; None without inflow
+    induced_velocity_slopes: tuple[float, float, float] | None = None
 
 
-def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: str,
-            points, n_phase: int) -> tuple[Series, tuple[float, float, float]]:
-    scales = reference_scales(insect)
-    values = np.asarray(points, dtype=float)
-    rows = []
-    for v in values:
-        kwargs = {f"{variable}_nd": float(v)}
-        mc = mean_coefficients(model, trim.kinematics, scales, n_phase=n_phase, **kwargs)
-        rows.append((mc.x_nd, mc.z_nd, mc.m_nd))
-    data = np.array(rows)
-    base = mean_coefficients(model, trim.kinematics, scales, n_phase=n_phase)
-    data -= np.array([base.x_nd, base.z_nd, base.m_nd])
+def _tangents(values: np.ndarray, data: np.ndarray) -> tuple[tuple[float, ...], float]:
+    """Local tangents at 0 of cubic fits to the columns of ``data``, and the largest RMS residual."""
     tangents = []
     rms = 0.0
-    for k in range(3):
+    for k in range(data.shape[1]):
         coeffs = np.polynomial.polynomial.polyfit(values, data[:, k], FIT_DEGREE)
         tangents.append(float(coeffs[1]))       # d/dv of the fitted cubic at v = 0
         fitted = np.polynomial.polynomial.polyval(values, coeffs)
         rms = max(rms, float(np.sqrt(np.mean((fitted - data[:, k]) ** 2))))
-    return Series(variable, values, data[:, 0], data[:, 1], data[:, 2], rms), tuple(tangents)
+    return tuple(tangents), rms
+
+
+def _row(mc: MeanCoefficients) -> tuple[float, float, float]:
+    return (mc.x_nd, mc.z_nd, mc.m_nd)
+
+
+def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: str,
+            points, n_phase: int, inflow: InflowModel):
+    scales = reference_scales(insect)
+    values = np.asarray(points, dtype=float)
+    kin = trim.kinematics
+    induced = trim.induced_velocity_m_s if inflow.active else None
+    parts = ("total",) + LOAD_PARTS
+    rows = {p: [] for p in parts}
+    frozen, v_rows, iters, resid = [], [], [], []
+    for v in values:
+        kwargs = {f"{variable}_nd": float(v)}
+        means, solution = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
+                                     start_m_s=induced, **kwargs)
+        for p in parts:
+            rows[p].append(_row(means.part(p)))
+        if solution is not None:
+            v_rows.append(solution.induced_velocity_m_s)
+            iters.append(solution.iterations)
+            resid.append(solution.residual_n)
+            frozen.append(_row(mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
+                                          induced_m_s=induced, **kwargs)[0].total))
+    base_means, _ = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced)
+    data = {p: np.array(rows[p]) - np.array(_row(base_means.part(p))) for p in parts}
+    tangents = {}
+    tangents["total"], rms = _tangents(values, data["total"])
+    for p in LOAD_PARTS:
+        tangents[p] = _tangents(values, data[p])[0]
+    slope = None
+    if inflow.active:
+        tangents["frozen_inflow"] = _tangents(values, np.array(frozen) - np.array(_row(base_means.total)))[0]
+        tangents["inflow_response"] = tuple(a - b for a, b in zip(tangents["total"], tangents["frozen_inflow"]))
+        v_nd = (np.array(v_rows) - induced) / scales.velocity_m_s
+        slope = _tangents(values, v_nd[:, None])[0][0]
+    d = data["total"]
+    series = Series(variable, values, d[:, 0], d[:, 1], d[:, 2], rms,
+                    np.array(v_rows) if inflow.active else None,
+                    np.array(iters) if inflow.active else None,
+                    np.array(resid) if inflow.active else None)
+    return series, tangents, slope
 
 
 def compute_derivatives(insect: InsectParams, trim: TrimResult, model: WingModel | None = None,
-                        points=SERIES_POINTS, n_phase: int = DEFAULT_PHASES) -> DerivativeResult:
-    """The u-, w- and q-series about ``trim`` and the nine derivatives (local tangents)."""
+                        points=SERIES_POINTS, n_phase: int = DEFAULT_PHASES,
+                        inflow: InflowModel | None = None) -> DerivativeResult:
+    """The u-, w- and q-series about ``trim`` and the nine derivatives (local tangents), with
+    their breakdown. ``inflow`` defaults to the model the trim was solved with (it must match)."""
     trim.require()
+    inflow = inflow if inflow is not None else trim.inflow
+    if inflow != trim.inflow:
+        raise ValueError(f"derivatives with inflow {inflow.label!r} about a trim solved with {trim.inflow.label!r}")
     model = model if model is not None else wing_model(insect)
-    su, (xu, zu, mu) = _series(model, trim, insect, "u", points, n_phase)
-    sw, (xw, zw, mw) = _series(model, trim, insect, "w", points, n_phase)
-    sq, (xq, zq, mq) = _series(model, trim, insect, "q", points, n_phase)
-    return DerivativeResult(StabilityDerivatives(xu, zu, mu, xw, zw, mw, xq, zq, mq), (su, sw, sq))
+    out = [_series(model, trim, insect, var, points, n_phase, inflow) for var in ("u", "w", "q")]
+    series = tuple(s for s, _t, _v in out)
+    breakdown = {}
+    for key in out[0][1]:
+        (xu, zu, mu), (xw, zw, mw), (xq, zq, mq) = (t[key] for _s, t, _v in out)
+        breakdown[key] = StabilityDerivatives(xu, zu, mu, xw, zw, mw, xq, zq, mq)
+    total = breakdown.pop("total")
+    slopes = tuple(v for _s, _t, v in out) if inflow.active else None
+    return DerivativeResult(total, series, breakdown, inflow, slopes)

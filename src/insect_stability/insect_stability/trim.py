@@ -6,6 +6,12 @@ Solved as a 3x3 non-linear system with scipy's hybrid Powell method from a physi
 then retried from a small grid of starts; a root outside the physical range (angles of attack in
 (0, 90) deg, |phi_bar| < 60 deg) or with residuals above the tolerances is reported as a failure
 (``TrimResult.success`` False with a message), never returned as a trim.
+
+With an inflow model (``insect_aero.inflow``) the wings see the induced velocity. At a hovering
+trim the mean force is (0, 0, -W) by the trim conditions themselves, so the disk thrust is
+W cos beta and the trim's induced velocity is known before the solve
+(``trim_induced_velocity_m_s``); the 3x3 system is solved at it, and the momentum balance at the
+solution is recomputed from the blade-element thrust and reported (``inflow_residual_n``).
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from scipy.optimize import root
 
 from insect_aero.blade_element import WingModel, wing_model
 from insect_aero.cycle_average import DEFAULT_PHASES, mean_coefficients
+from insect_aero.inflow import NO_INFLOW, InflowModel, actuator_disk, mean_loads, trim_induced_velocity_m_s
 from insect_aero.insects import InsectParams
 from insect_aero.kinematics import WingKinematicsParams, kinematics_for
 from insect_aero.nondim import ReferenceScales, reference_scales
@@ -43,6 +50,9 @@ class TrimResult:
     success: bool
     message: str
     kinematics: WingKinematicsParams
+    inflow: InflowModel = NO_INFLOW
+    induced_velocity_m_s: float = 0.0       # uniform induced velocity at trim (0 for "none")
+    inflow_residual_n: float = 0.0          # blade-element disk thrust - momentum thrust at trim
 
     @property
     def alpha_down_deg(self) -> float:
@@ -64,9 +74,12 @@ class TrimResult:
 
 
 def _residuals(model: WingModel, insect: InsectParams, scales: ReferenceScales,
-               x: np.ndarray, n_phase: int) -> np.ndarray:
+               x: np.ndarray, n_phase: int, inflow: InflowModel, induced_m_s: float) -> np.ndarray:
     kin = kinematics_for(insect, x[0], x[1], x[2])
-    mc = mean_coefficients(model, kin, scales, n_phase=n_phase)
+    if inflow.active:
+        mc = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced_m_s)[0].total
+    else:
+        mc = mean_coefficients(model, kin, scales, n_phase=n_phase)
     return np.array([mc.lift - scales.weight_coefficient, mc.horizontal, mc.m_nd])
 
 
@@ -75,17 +88,22 @@ def _physical(x: np.ndarray) -> bool:
 
 
 def solve_trim(insect: InsectParams, model: WingModel | None = None,
-               n_phase: int = DEFAULT_PHASES) -> TrimResult:
+               n_phase: int = DEFAULT_PHASES, inflow: InflowModel = NO_INFLOW) -> TrimResult:
     model = model if model is not None else wing_model(insect)
     scales = reference_scales(insect)
+    induced = 0.0
+    if inflow.active:
+        # the disk area and normal do not depend on the trim unknowns
+        disk = actuator_disk(insect, kinematics_for(insect, 0.5, 0.5, 0.0), inflow.induced_power_factor)
+        induced = trim_induced_velocity_m_s(insect, disk)
     starts = [(30.0, 30.0, 0.0), (20.0, 40.0, 5.0), (45.0, 45.0, -5.0), (15.0, 15.0, 10.0),
               (60.0, 60.0, 0.0)]
     best = None
     for a_d, a_u, phi in starts:
         x0 = np.radians([a_d, a_u, phi])
-        sol = root(lambda x: _residuals(model, insect, scales, x, n_phase), x0, method="hybr",
+        sol = root(lambda x: _residuals(model, insect, scales, x, n_phase, inflow, induced), x0, method="hybr",
                    options={"xtol": SOLVER_TOLERANCE})
-        res = _residuals(model, insect, scales, sol.x, n_phase)
+        res = _residuals(model, insect, scales, sol.x, n_phase, inflow, induced)
         ok = _physical(sol.x) and all(abs(r) < tol for r, tol in zip(res, PAPER_TOLERANCES))
         if best is None or (ok and not best[2]) or (ok == best[2] and np.max(np.abs(res)) < np.max(np.abs(best[1]))):
             best = (sol.x, res, ok, sol.message)
@@ -99,6 +117,11 @@ def solve_trim(insect: InsectParams, model: WingModel | None = None,
                    f"({res[0]:+.3g}, {res[1]:+.3g}, {res[2]:+.3g}) at alpha_d={math.degrees(x[0]):.1f} deg, "
                    f"alpha_u={math.degrees(x[1]):.1f} deg, phi_bar={math.degrees(x[2]):.1f} deg "
                    f"(solver: {message})")
+    kin = kinematics_for(insect, float(x[0]), float(x[1]), float(x[2]))
+    momentum_residual = 0.0
+    if inflow.active:
+        solution = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced)[1]
+        momentum_residual = float(solution.residual_n)
     return TrimResult(insect.name, float(x[0]), float(x[1]), float(x[2]),
-                      tuple(float(r) for r in res), scales.weight_coefficient, ok, message,
-                      kinematics_for(insect, float(x[0]), float(x[1]), float(x[2])))
+                      tuple(float(r) for r in res), scales.weight_coefficient, ok, message, kin,
+                      inflow, float(induced), momentum_residual)
