@@ -98,3 +98,31 @@ def test_dispatcher_entry_if_present():
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli", "analyze", "--insect", "nosuch"], env=ENV,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "nosuch" in proc.stderr
+
+
+def test_inflow_models_side_by_side_in_json():
+    proc = _run("--insect", "hoverfly", "--inflow", "none,uniform", "--json")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)["insects"]["hoverfly"]
+    models = r["inflow"]["models"]
+    assert list(models) == ["none", "uniform"] and r["inflow"]["model"] == "none"
+    none, uniform = models["none"], models["uniform"]
+    # the first model fills the top-level keys, as without --inflow
+    assert none["derivatives_nd"] == r["derivatives_nd"] and none["modes"] == r["modes"]
+    assert none["induced_velocity_m_s"] == 0.0
+    assert uniform["model"] == "uniform" and uniform["induced_power_factor"] == 1.0
+    assert uniform["induced_velocity_U"] == uniform["induced_velocity_m_s"] / r["reference_scales"]["velocity_m_s"]
+    assert 0.8 < uniform["induced_velocity_m_s"] < 1.0          # sqrt(mg / (2 rho Phi R^2)) ~ 0.9 m/s
+    assert set(uniform["derivative_breakdown_nd"]) == {"translational", "rotational", "added_mass",
+                                                       "frozen_inflow", "inflow_response"}
+    assert set(uniform["series_solver"]) == {"u", "w", "q"}
+    assert set(uniform["relative_gap_to_paper"]) == {"mode1_real", "mode1_imag", "mode2", "mode3", "Zw"}
+    for key in ("trim", "derivatives_nd", "system_matrix_nd", "modes", "approximate_eigenvalues_Uc"):
+        assert key in uniform
+
+
+def test_bad_inflow_exits_2_naming_it():
+    proc = _run("--insect", "hoverfly", "--inflow", "none,sideways")
+    assert proc.returncode == 2
+    assert "sideways" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert proc.stdout == ""
