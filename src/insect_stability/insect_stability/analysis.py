@@ -21,6 +21,7 @@ from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParams, lo
 from insect_aero.nondim import ReferenceScales, reference_scales
 
 from .approx_roots import ApproximateRoots, approximate_roots
+from .derivative_terms import DerivativeTerms, derivative_terms
 from .derivatives import DerivativeResult, StabilityDerivatives, compute_derivatives
 from .linear_model import EigenAnalysis, analyse_derivatives, eigen_to_json
 from .paper import PaperReproduction, eigen_from_paper_derivatives, paper_values
@@ -42,6 +43,7 @@ class HoverAnalysis:
     timings_s: dict = field(default_factory=dict)
     inflow: InflowModel = NO_INFLOW
     derivative_result: DerivativeResult | None = None   # series and breakdown behind ``derivatives``
+    terms: DerivativeTerms | None = None                 # closed-form terms of the rotational/added-mass parts
 
     @property
     def ok(self) -> bool:
@@ -72,6 +74,8 @@ class HoverAnalysis:
             out["derivatives_nd"] = self.derivatives.as_dict()
         if self.derivative_result is not None:
             out["derivative_breakdown_nd"] = {k: v.as_dict() for k, v in self.derivative_result.breakdown.items()}
+        if self.terms is not None:
+            out["derivative_terms_nd"] = self.terms.as_dict()
         if self.eigen is not None:
             eig = eigen_to_json(self.eigen)
             out.update({k: v for k, v in eig.items() if k != "source"})
@@ -130,13 +134,14 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     t1 = time.perf_counter()
     derivative_result = compute_derivatives(insect, trim)
     derivatives = derivative_result.derivatives
+    terms = derivative_terms(insect, trim)
     t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1
     eigen = analyse_derivatives(derivatives, scales, source="derivatives")
     approx = approximate_roots(derivatives, scales)
     timings["eigen"] = time.perf_counter() - t2
     return HoverAnalysis(insect, paper_name, scales, trim, derivatives, eigen, approx, from_paper, paper,
-                         None, timings, inflow, derivative_result)
+                         None, timings, inflow, derivative_result, terms)
 
 
 def relative_difference(ours: float, paper: float) -> float:

@@ -161,6 +161,23 @@ def breakdown_table(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
                    "(induced velocity held at trim) + inflow response = total", header, rows, markdown)
 
 
+def terms_table(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
+    rows = []
+    for group in groups:
+        for r in group:
+            t = r.terms
+            if t is None:
+                continue
+            rb, cv = t.rotational_body_rate, t.rotational_chordwise_velocity
+            am, munk = t.added_mass_rotating_frame, t.added_mass_munk
+            rows.append([r.insect.name, _tag(r), _f(cv["Xq"], 2), _f(rb["Xq"], 2), _f(am["Xq"], 2),
+                         _f(cv["Mu"], 2), _f(munk["Mu"], 2), _f(cv["Mq"], 2), _f(rb["Mq"], 2)])
+    header = ["insect", "inflow", "Xq+ rot. v_c (R2)", "Xq+ rot. body q in Ω_s (R1)", "Xq+ a.m. −ω×P",
+              "Mu+ rot. v_c (R2)", "Mu+ a.m. Munk −V×P", "Mq+ rot. v_c (R2)", "Mq+ rot. body q (R1)"]
+    return _render("Closed-form terms of the rotational and added-mass parts at trim (docs/physics.md; "
+                   "with an inflow model: induced velocity frozen)", header, rows, markdown)
+
+
 def table4(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
     rows = []
     for group in groups:
@@ -320,6 +337,7 @@ def from_paper_check(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
 
 def render_all(groups: list[list[HoverAnalysis]], markdown: bool = False) -> str:
     parts = [table2(groups, markdown), table3(groups, markdown), breakdown_table(groups, markdown),
+             terms_table(groups, markdown),
              table4(groups, markdown), relative_gap_table(groups, markdown), table5(groups, markdown),
              table7(groups, markdown), from_paper_check(groups, markdown), rigid_body(groups, markdown)]
     for r in (r for group in groups for r in group if not r.ok):
