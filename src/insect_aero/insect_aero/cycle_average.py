@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blade_element import BodyMotion, Loads, WingModel, both_wing_loads
+from .blade_element import BodyMotion, Loads, WingGeometry, WingModel, both_wing_loads, wing_geometry, wing_loads
 from .kinematics import WingKinematicsParams, wing_angles
 from .nondim import ReferenceScales
 from .wing_frames import wing_frames
@@ -65,18 +65,40 @@ def _mean(loads: Loads, scales: ReferenceScales) -> MeanCoefficients:
     return MeanCoefficients(f[0] / scales.force_n, f[2] / scales.force_n, m[1] / scales.moment_nm)
 
 
+@dataclass(frozen=True)
+class CycleGeometry:
+    """The body-motion independent stage of the loads at the ``n_phase`` phases of ``kin``, for
+    many cycle means at the same kinematics (derivative series, momentum solves)."""
+
+    kinematics: WingKinematicsParams
+    n_phase: int
+    geometry: WingGeometry
+
+
+def cycle_geometry(model: WingModel, kin: WingKinematicsParams, n_phase: int = DEFAULT_PHASES) -> CycleGeometry:
+    angles = wing_angles(kin, sample_times(kin, n_phase))
+    return CycleGeometry(kin, n_phase, wing_geometry(model, angles, wing_frames(angles, kin.stroke_plane_angle_rad)))
+
+
 def mean_breakdown(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
                    u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
-                   n_phase: int = DEFAULT_PHASES) -> MeanBreakdown:
+                   n_phase: int = DEFAULT_PHASES, geometry: CycleGeometry | None = None) -> MeanBreakdown:
     """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q), per part.
 
     The total is the mean of the summed loads (not the sum of the part means), so it is the
-    same floating-point number as :func:`mean_coefficients`."""
-    angles = wing_angles(kin, sample_times(kin, n_phase))
-    frames = wing_frames(angles, kin.stroke_plane_angle_rad)
+    same floating-point number as :func:`mean_coefficients`. ``geometry`` (of the same
+    ``kin`` and ``n_phase``) skips the geometry stage; the loads are the same floats
+    (both_wing_loads is that stage followed by wing_loads; tested)."""
     body = BodyMotion(u_m_s=u_nd * scales.velocity_m_s, w_m_s=w_nd * scales.velocity_m_s,
                       q_rad_s=q_nd / scales.time_s)
-    loads = both_wing_loads(model, angles, body, frames)
+    if geometry is not None:
+        if geometry.kinematics != kin or geometry.n_phase != n_phase:
+            raise ValueError("cycle geometry of other kinematics or phase count")
+        loads = wing_loads(model, geometry.geometry, body).both_wings()
+    else:
+        angles = wing_angles(kin, sample_times(kin, n_phase))
+        frames = wing_frames(angles, kin.stroke_plane_angle_rad)
+        loads = both_wing_loads(model, angles, body, frames)
     return MeanBreakdown(_mean(loads.translational, scales), _mean(loads.rotational, scales),
                          _mean(loads.added_mass, scales), _mean(loads.total, scales))
 

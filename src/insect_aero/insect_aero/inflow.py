@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .blade_element import WingModel
-from .cycle_average import DEFAULT_PHASES, MeanBreakdown, mean_breakdown
+from .cycle_average import DEFAULT_PHASES, CycleGeometry, MeanBreakdown, mean_breakdown
 from .insects import InsectParams
 from .kinematics import WingKinematicsParams
 from .nondim import ReferenceScales
@@ -248,15 +248,16 @@ def disk_thrust_n(disk: ActuatorDisk, means: MeanBreakdown, scales: ReferenceSca
 def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin: WingKinematicsParams,
                scales: ReferenceScales, u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
                n_phase: int = DEFAULT_PHASES, induced_m_s: float | None = None,
-               start_m_s: float | None = None) -> tuple[MeanBreakdown, InflowSolution | None]:
+               start_m_s: float | None = None,
+               geometry: CycleGeometry | None = None) -> tuple[MeanBreakdown, InflowSolution | None]:
     """Cycle-mean loads of the wing pair at the body state (u, w, q) with the inflow model.
 
     ``none``: :func:`cycle_average.mean_breakdown` unchanged, and no solution. ``uniform``:
     with ``induced_m_s`` given, the loads at that (frozen) induced velocity and the momentum
     residual there; otherwise Eq. (1) re-solved at this state from ``start_m_s`` (default: the
-    trim value)."""
+    trim value). ``geometry``: see :func:`cycle_average.mean_breakdown`."""
     if not inflow.active:
-        return mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase), None
+        return mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase, geometry), None
     disk = actuator_disk(insect, kin, inflow.induced_power_factor)
     u_ref = scales.velocity_m_s
     climb, edgewise = disk_velocity_m_s(disk, u_nd * u_ref, w_nd * u_ref, q_nd / scales.time_s)
@@ -266,7 +267,7 @@ def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin:
     def at(v: float) -> MeanBreakdown:
         if v not in evaluated:
             evaluated[v] = mean_breakdown(model, kin, scales, u_nd + v * nx / u_ref, w_nd + v * nz / u_ref,
-                                          q_nd, n_phase)
+                                          q_nd, n_phase, geometry)
         return evaluated[v]
 
     if induced_m_s is not None:

@@ -144,6 +144,22 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
                          None, timings, inflow, derivative_result, terms)
 
 
+def paper_derivative_swaps(hover: HoverAnalysis) -> dict[str, EigenAnalysis]:
+    """Which derivative moves which mode: the eigen-analysis with one of our nine derivatives
+    replaced by the paper's Table 3 value (the others ours), per derivative name; empty without
+    our derivatives or the paper's."""
+    paper3 = hover.paper.get("table3") if hover.paper else None
+    if hover.derivatives is None or not paper3:
+        return {}
+    ours = hover.derivatives.as_dict()
+    out = {}
+    for name in ours:
+        swapped = dict(ours, **{name: paper3[name]})
+        out[name] = analyse_derivatives(StabilityDerivatives.from_mapping(swapped), hover.scales,
+                                        source=f"ours with the paper's {name}")
+    return out
+
+
 def relative_difference(ours: float, paper: float) -> float:
     """(ours - paper) / |paper|, nan for a zero paper value."""
     return (ours - paper) / abs(paper) if paper != 0.0 else math.nan

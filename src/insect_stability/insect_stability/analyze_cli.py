@@ -30,7 +30,7 @@ from insect_aero.cycle_average import LOAD_PARTS
 from insect_aero.inflow import inflow_from_spec
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
 
-from .analysis import HoverAnalysis, analyse_insect, relative_difference
+from .analysis import HoverAnalysis, analyse_insect, paper_derivative_swaps, relative_difference
 from .derivatives import DERIVATIVE_NAMES
 from .linear_model import (KIND_FAST_SUBSIDENCE, KIND_SLOW_SUBSIDENCE, KIND_STABLE_OSCILLATORY,
                            KIND_UNSTABLE_OSCILLATORY, WINGBEAT_CIRCULAR_FREQUENCY_N)
@@ -253,6 +253,28 @@ def relative_gap_table(groups: list[list[HoverAnalysis]], markdown: bool) -> str
                    "roots (Table 4, U/c)", header, rows, markdown)
 
 
+def swap_table(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
+    rows = []
+    for group in groups:
+        for r in group:
+            swaps = paper_derivative_swaps(r)
+            base = _paper_modes(r.eigen)
+            if not swaps or base is None:
+                continue
+            for name, eigen in [("(ours)", r.eigen)] + list(swaps.items()):
+                modes = _paper_modes(eigen)
+                if modes is None:
+                    rows.append([r.insect.name, _tag(r), name, "modes: " + ", ".join(
+                        f"{m.kind} {_c(m.eigenvalue_uc)}" for m in eigen.modes), "", ""])
+                    continue
+                m1, m2, m3 = modes
+                rows.append([r.insect.name, _tag(r), name, _c(m1.eigenvalue_uc, 4), _f(m2.eigenvalue_uc.real, 4),
+                             _f(m3.eigenvalue_uc.real, 4)])
+    header = ["insect", "inflow", "paper's value for", "mode 1 λ1,2", "mode 2 λ3", "mode 3 λ4"]
+    return _render("Which derivative moves which mode: roots (U/c) with one of our derivatives replaced by "
+                   "the paper's Table 3 value", header, rows, markdown)
+
+
 def table5(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
     rows = []
     for group in groups:
@@ -338,7 +360,8 @@ def from_paper_check(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
 def render_all(groups: list[list[HoverAnalysis]], markdown: bool = False) -> str:
     parts = [table2(groups, markdown), table3(groups, markdown), breakdown_table(groups, markdown),
              terms_table(groups, markdown),
-             table4(groups, markdown), relative_gap_table(groups, markdown), table5(groups, markdown),
+             table4(groups, markdown), relative_gap_table(groups, markdown), swap_table(groups, markdown),
+             table5(groups, markdown),
              table7(groups, markdown), from_paper_check(groups, markdown), rigid_body(groups, markdown)]
     for r in (r for group in groups for r in group if not r.ok):
         parts.append(f"TRIM FAILED for {r.insect.name} (inflow {r.inflow.label}): {r.error}\n")
@@ -355,6 +378,10 @@ def insect_json(group: list[HoverAnalysis]) -> dict:
         gap = relative_gap_values(r)
         if gap is not None:
             entry["relative_gap_to_paper"] = {k: (v if math.isfinite(v) else None) for k, v in gap.items()}
+        swaps = paper_derivative_swaps(r)
+        if swaps:
+            entry["paper_derivative_swaps_Uc"] = {name: [[float(z.real), float(z.imag)] for z in e.eigenvalues_uc]
+                                                  for name, e in swaps.items()}
         models[r.inflow.label] = entry
     out["inflow"] = dict(group[0].inflow_json_dict(), models=models)
     return out

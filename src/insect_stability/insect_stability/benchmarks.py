@@ -3,7 +3,7 @@
 ``bench_analysis``: wall time of trim (§3.1), derivatives (§2.6) and eigen-analysis with the
 approximate roots (Eq. 28, §3.4) for each of the five insects, and the total (target < 2 s on
 one core). Registered as ``insect-hover bench analysis``; also ``python3 -m
-insect_stability.benchmarks [--repeat N]``.
+insect_stability.benchmarks [--repeat N] [--inflow none|uniform|uniform:K]``.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import argparse
 import sys
 import time
 
+from insect_aero.inflow import NO_INFLOW, InflowModel, inflow_from_spec
 from insect_aero.insects import BUILTIN_INSECTS, load_insect
 from insect_aero.nondim import reference_scales
 
@@ -26,13 +27,15 @@ TARGET_TOTAL_S = 2.0
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=int, default=1,
                         help="run the whole set N times and report the fastest (default 1)")
+    parser.add_argument("--inflow", default="none", metavar="MODEL",
+                        help="induced-velocity model of trim and derivatives: none (default), uniform, uniform:K")
 
 
-def _once(name: str) -> tuple[float, float, float]:
+def _once(name: str, inflow: InflowModel = NO_INFLOW) -> tuple[float, float, float]:
     insect = load_insect(name)
     scales = reference_scales(insect)
     t0 = time.perf_counter()
-    trim = solve_trim(insect).require()
+    trim = solve_trim(insect, inflow=inflow).require()
     t1 = time.perf_counter()
     derivatives = compute_derivatives(insect, trim).derivatives
     t2 = time.perf_counter()
@@ -44,17 +47,23 @@ def _once(name: str) -> tuple[float, float, float]:
 
 def bench_analysis(args: argparse.Namespace | None = None) -> int:
     repeat = max(1, int(getattr(args, "repeat", 1) or 1))
+    try:
+        inflow = inflow_from_spec(getattr(args, "inflow", "none") or "none")
+    except ValueError as error:
+        print(f"bench analysis: error: {error}", file=sys.stderr)
+        return 2
     best: dict[str, tuple[float, float, float]] = {}
     for _ in range(repeat):
         for name in BUILTIN_INSECTS:
             try:
-                t = _once(name)
+                t = _once(name, inflow)
             except TrimError as error:
                 print(f"bench analysis: {name}: {error}", file=sys.stderr)
                 return 1
             if name not in best or sum(t) < sum(best[name]):
                 best[name] = t
-    print(f"analysis benchmark (wall time, best of {repeat}; trim + derivatives + eigen-analysis)")
+    print(f"analysis benchmark (wall time, best of {repeat}; trim + derivatives + eigen-analysis; "
+          f"inflow {inflow.label})")
     print(f"{'insect':>10}  {'trim_s':>8}  {'deriv_s':>8}  {'eigen_s':>8}  {'total_s':>8}")
     total = 0.0
     for name in BUILTIN_INSECTS:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from insect_aero.blade_element import WingModel, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, LOAD_PARTS, MeanCoefficients
+from insect_aero.cycle_average import DEFAULT_PHASES, LOAD_PARTS, MeanCoefficients, cycle_geometry
 from insect_aero.inflow import InflowModel, mean_loads
 from insect_aero.insects import InsectParams
 from insect_aero.nondim import reference_scales
@@ -105,13 +105,14 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
     values = np.asarray(points, dtype=float)
     kin = trim.kinematics
     induced = trim.induced_velocity_m_s if inflow.active else None
+    geometry = cycle_geometry(model, kin, n_phase)     # the kinematics stay at trim along the series
     parts = ("total",) + LOAD_PARTS
     rows = {p: [] for p in parts}
     frozen, v_rows, iters, resid = [], [], [], []
     for v in values:
         kwargs = {f"{variable}_nd": float(v)}
         means, solution = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
-                                     start_m_s=induced, **kwargs)
+                                     start_m_s=induced, geometry=geometry, **kwargs)
         for p in parts:
             rows[p].append(_row(means.part(p)))
         if solution is not None:
@@ -119,8 +120,9 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
             iters.append(solution.iterations)
             resid.append(solution.residual_n)
             frozen.append(_row(mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
-                                          induced_m_s=induced, **kwargs)[0].total))
-    base_means, _ = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced)
+                                          induced_m_s=induced, geometry=geometry, **kwargs)[0].total))
+    base_means, _ = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced,
+                               geometry=geometry)
     data = {p: np.array(rows[p]) - np.array(_row(base_means.part(p))) for p in parts}
     tangents = {}
     tangents["total"], rms = _tangents(values, data["total"])

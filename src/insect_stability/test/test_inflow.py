@@ -155,3 +155,16 @@ def test_trim_induced_velocity_uses_the_normal_thrust():
     assert disk.normal_up == pytest.approx((math.sin(beta), -math.cos(beta)))
     w = insect.mass_kg * insect.gravity_m_s2
     assert trim_induced_velocity_m_s(insect, disk) == pytest.approx(hover_induced_velocity_m_s(disk, w * math.cos(beta)))
+
+
+def test_cached_cycle_geometry_gives_the_same_floats():
+    """The derivative series evaluate the loads stage on a cached geometry: same floats as the full call."""
+    from insect_aero.cycle_average import cycle_geometry, mean_breakdown
+    insect = load_insect("hawkmoth")
+    trim = solve_trim(insect).require()
+    model = wing_model(insect)
+    scales = reference_scales(insect)
+    geometry = cycle_geometry(model, trim.kinematics)
+    for kwargs in ({}, {"u_nd": 0.05}, {"w_nd": -0.1}, {"q_nd": 0.025}):
+        assert (mean_breakdown(model, trim.kinematics, scales, geometry=geometry, **kwargs)
+                == mean_breakdown(model, trim.kinematics, scales, **kwargs))
