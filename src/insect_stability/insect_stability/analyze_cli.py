@@ -357,7 +357,10 @@ def from_paper_check(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
     return text
 
 
-def render_all(groups: list[list[HoverAnalysis]], markdown: bool = False) -> str:
+def render_all(groups: list[list[HoverAnalysis]] | list[HoverAnalysis], markdown: bool = False) -> str:
+    """All tables; ``groups`` holds per insect the analyses of each inflow model (a flat list of
+    analyses is read as one model per insect)."""
+    groups = [g if isinstance(g, (list, tuple)) else [g] for g in groups]
     parts = [table2(groups, markdown), table3(groups, markdown), breakdown_table(groups, markdown),
              terms_table(groups, markdown),
              table4(groups, markdown), relative_gap_table(groups, markdown), swap_table(groups, markdown),
