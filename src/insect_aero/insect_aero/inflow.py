@@ -210,7 +210,7 @@ def solve_induced_velocity(disk: ActuatorDisk, thrust_at: Callable[[float], floa
     root is unique on v > 0; a secant step that leaves v > 0 is halved back. Raises
     :class:`InflowError` if no root is found."""
     def g(v: float) -> tuple[float, float]:
-        t = thrust_at(v)
+        t = float(thrust_at(v))
         return t - momentum_thrust_n(disk, v, climb_m_s, edgewise_m_s), t
 
     v0 = start_m_s
@@ -225,7 +225,7 @@ def solve_induced_velocity(disk: ActuatorDisk, thrust_at: Callable[[float], floa
         if g1 == g0:
             break
         step = -g1 * (v1 - v0) / (g1 - g0)
-        v_next = v1 + step
+        v_next = float(v1 + step)
         while v_next <= 0.0:
             step *= 0.5
             v_next = v1 + step
@@ -274,7 +274,7 @@ def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin:
         means = at(induced_m_s)
         thrust = disk_thrust_n(disk, means, scales)
         residual = thrust - momentum_thrust_n(disk, induced_m_s, climb, edgewise)
-        return means, InflowSolution(induced_m_s, thrust, residual, 0, climb, edgewise)
+        return means, InflowSolution(float(induced_m_s), float(thrust), float(residual), 0, climb, edgewise)
     start = start_m_s if start_m_s is not None else trim_induced_velocity_m_s(insect, disk)
     solution = solve_induced_velocity(disk, lambda v: disk_thrust_n(disk, at(v), scales), climb, edgewise, start)
     return at(solution.induced_velocity_m_s), solution
