@@ -3,7 +3,7 @@
 <package format="3">
   <name>insect_sim</name>
   <version>0.1.0</version>
-  <description>Body-plus-wing dynamics of hovering insects on the ROS 2 bus: kinematics and dynamics nodes, launcher, MCAP recorder and player, and the insect-hover command.</description>
+  <description>Body-plus-wing dynamics of hovering insects on the ROS 2 bus: every node of the graph (kinematics, aero, dynamics, stability estimator), launcher, MCAP recorder and player, and the insect-hover command.</description>
   <maintainer email="insect-hover@example.org">insect-hover team</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,7 +12,6 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>

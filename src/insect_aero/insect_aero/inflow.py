@@ -2,7 +2,7 @@
 
 Models (:class:`InflowModel`):
 
-``none``     air at rest (the plain quasi-steady model; exactly the loads of ``cycle_average``).
+``none``     air at rest (the plain quasi-steady model; exactly the loads of ``cycle_means``).
 ``uniform``  one induced velocity v through the stroke plane, uniform over the disk the two wings
              sweep (Rankine-Froude actuator disk; for hovering insects Ellington 1984, "The
              aerodynamics of hovering insect flight. V. A vortex theory", Phil Trans R Soc Lond B
@@ -45,12 +45,12 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from .blade_element import WingModel
-from .cycle_average import DEFAULT_PHASES, CycleGeometry, MeanBreakdown, mean_breakdown
-from .insects import InsectParams
-from .kinematics import WingKinematicsParams
-from .nondim import ReferenceScales
-from .planform import hinge_position_m
+from insect_aero.blade_element import WingModel
+from insect_aero.cycle_means import DEFAULT_PHASES, CycleGeometry, MeanBreakdown, mean_breakdown
+from insect_aero.insects import InsectParams
+from insect_aero.kinematics import WingKinematicsParams
+from insect_aero.nondim import ReferenceScales
+from insect_aero.planform import hinge_position_m
 
 INFLOW_MODELS = ("none", "uniform")
 #: Ellington (1984 V/VI) induced-power factor: 1 is the ideal Rankine-Froude disk.
@@ -252,10 +252,10 @@ def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin:
                geometry: CycleGeometry | None = None) -> tuple[MeanBreakdown, InflowSolution | None]:
     """Cycle-mean loads of the wing pair at the body state (u, w, q) with the inflow model.
 
-    ``none``: :func:`cycle_average.mean_breakdown` unchanged, and no solution. ``uniform``:
+    ``none``: :func:`cycle_means.mean_breakdown` unchanged, and no solution. ``uniform``:
     with ``induced_m_s`` given, the loads at that (frozen) induced velocity and the momentum
     residual there; otherwise Eq. (1) re-solved at this state from ``start_m_s`` (default: the
-    trim value). ``geometry``: see :func:`cycle_average.mean_breakdown`."""
+    trim value). ``geometry``: see :func:`cycle_means.mean_breakdown`."""
     if not inflow.active:
         return mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase, geometry), None
     disk = actuator_disk(insect, kin, inflow.induced_power_factor)

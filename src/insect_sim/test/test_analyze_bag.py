@@ -2,14 +2,13 @@
 one recorded in the bag, PNGs written; bad input (corrupt, truncated, non-MCAP, non-ROS MCAP,
 unknown topic, wrong insect) gets a clear error and writes nothing."""
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from insect_sim import analyze_bag_cli
-from insect_sim.cli import main as cli_main
+from insect_sim.cli import analyze_bag as analyze_bag_cli
+from insect_sim.cli.main import main as cli_main
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from insect_aero.blade_element import BodyMotion, WingModel, both_wing_loads, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, sample_times
+from insect_aero.cycle_means import DEFAULT_PHASES, sample_times
 from insect_aero.inflow import actuator_disk, effective_body_velocity_m_s
 from insect_aero.insects import InsectParams
 from insect_aero.kinematics import wing_angles

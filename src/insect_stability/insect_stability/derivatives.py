@@ -7,7 +7,7 @@ CFD series, Fig. 5) and takes the local tangent at zero. The nine derivatives ar
 Table 3; :mod:`insect_stability.linear_model` builds the system matrix (Eq. 28) from them.
 
 Breakdown: the fits are linear in the data, so the tangents of the translational, rotational
-and added-mass parts of the series (``insect_aero.cycle_average.LOAD_PARTS``) add up to the
+and added-mass parts of the series (``insect_aero.cycle_means.LOAD_PARTS``) add up to the
 derivative (to rounding). With an inflow model the induced velocity is re-solved at every
 series point (so the derivative includes the inflow's response); the same series with the
 induced velocity frozen at its trim value gives the ``frozen_inflow`` derivatives, and the
@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from insect_aero.blade_element import WingModel, wing_model
-from insect_aero.cycle_average import DEFAULT_PHASES, LOAD_PARTS, MeanCoefficients, cycle_geometry
+from insect_aero.cycle_means import DEFAULT_PHASES, LOAD_PARTS, MeanCoefficients, cycle_geometry
 from insect_aero.inflow import InflowModel, mean_loads
 from insect_aero.insects import InsectParams
 from insect_aero.nondim import reference_scales

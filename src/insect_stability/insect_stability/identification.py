@@ -18,15 +18,13 @@ Fit quality: ``fit_r2`` is 1 - ||residual||^2 / ||target - mean||^2 per state ro
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 from scipy.linalg import logm
 
 from .linear_model import system_matrix
-
-STATE_NAMES_ND = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
 
 
 class IdentificationError(ValueError):

@@ -7,8 +7,8 @@ paper's Eq. 27, published by the dynamics node. Disturbance events split it into
 disturbance is a jump: no map is fitted across one). Within a segment only the samples before
 the deviation first leaves the *identification range* are used: beyond it the products of
 deviations (the -u q, -w q terms of Eq. 22, the quadratic aerodynamics) bias a linear fit, and
-the weakly damped slow mode is the first casualty (measured: a 0.005 step in q left the slow
-subsidence root with the wrong sign when the whole linear range, |dq+| < 0.1, was used).
+the weakly damped slow mode is the first casualty (fitted over the whole linear range,
+|dq+| < 0.1, a 0.005 step in q gives the slow subsidence root the wrong sign).
 
 Methods (:mod:`insect_stability.identification`, one implementation each):
 * ``stroboscopic``: samples once per wingbeat (phase 0), x_{k+1} = Phi x_k, A = log(Phi)/T;
@@ -32,6 +32,10 @@ from .identification import (IdentificationError, identify_equation_error, ident
 METHODS = ("stroboscopic", "equation_error")
 #: identification range: |du+|, |dw+|, |dq+| below this; |dtheta| below 2.5 times it (rad)
 DEFAULT_RANGE_ND = 0.02
+#: the defaults of :class:`OnlineEstimator` (the estimator node's parameters take them too)
+DEFAULT_METHOD = "stroboscopic"
+DEFAULT_MIN_EVENTS = 4
+DEFAULT_TOLERANCE = 0.01
 THETA_RANGE_FACTOR = 2.5
 
 
@@ -48,8 +52,8 @@ class OnlineEstimate:
 
 
 class OnlineEstimator:
-    def __init__(self, steps_per_wingbeat: int, period_nd: float, method: str = "stroboscopic",
-                 min_events: int = 4, tolerance: float = 0.01, window: int = 5,
+    def __init__(self, steps_per_wingbeat: int, period_nd: float, method: str = DEFAULT_METHOD,
+                 min_events: int = DEFAULT_MIN_EVENTS, tolerance: float = DEFAULT_TOLERANCE, window: int = 5,
                  max_relative_residual: float = 1e-2, range_nd: float = DEFAULT_RANGE_ND,
                  min_segment_samples: int = 3):
         if method not in METHODS:

@@ -1,10 +1,9 @@
 """Derivative series (paper §2.6): fitted-curve tangents against direct central differences."""
 
-import numpy as np
 import pytest
 
 from insect_aero.blade_element import wing_model
-from insect_aero.cycle_average import mean_coefficients
+from insect_aero.cycle_means import mean_coefficients
 from insect_aero.insects import load_insect
 from insect_aero.nondim import reference_scales
 from insect_stability.derivatives import compute_derivatives

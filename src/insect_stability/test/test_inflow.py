@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from insect_aero.blade_element import wing_model
-from insect_aero.cycle_average import LOAD_PARTS, mean_coefficients
+from insect_aero.cycle_means import LOAD_PARTS, mean_coefficients
 from insect_aero.inflow import (NO_INFLOW, InflowModel, actuator_disk, hover_induced_velocity_m_s,
                                 inflow_from_spec, mean_loads, momentum_thrust_n, solve_induced_velocity,
                                 trim_induced_velocity_m_s)
@@ -113,7 +113,7 @@ def test_breakdown_parts_add_up_to_the_derivatives(uniform_runs):
 
 @pytest.mark.parametrize("name", ["hoverfly", "bumblebee"])
 def test_none_reproduces_the_plain_model_exactly(name):
-    """inflow 'none' = the plain quasi-steady series: cycle_average.mean_coefficients at each point,
+    """inflow 'none' = the plain quasi-steady series: cycle_means.mean_coefficients at each point,
     cubic fits, tangent at zero (the computation before inflow models existed), bit for bit."""
     insect = load_insect(name)
     trim = solve_trim(insect, inflow=NO_INFLOW).require()
@@ -159,7 +159,7 @@ def test_trim_induced_velocity_uses_the_normal_thrust():
 
 def test_cached_cycle_geometry_gives_the_same_floats():
     """The derivative series evaluate the loads stage on a cached geometry: same floats as the full call."""
-    from insect_aero.cycle_average import cycle_geometry, mean_breakdown
+    from insect_aero.cycle_means import cycle_geometry, mean_breakdown
     insect = load_insect("hawkmoth")
     trim = solve_trim(insect).require()
     model = wing_model(insect)

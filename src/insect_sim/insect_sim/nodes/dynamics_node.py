@@ -2,13 +2,13 @@
 
 Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the aero node's loads
 of step k; ``advance`` (the same function as the in-process coupled scheme,
-:func:`insect_sim.coupling.advance`) to step k+1; apply the disturbances due at k+1; repeat.
+:func:`insect_sim.dynamics.stepper.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
 kinematics and aero publishers, are there), stops after ``max_steps`` (if > 0), and reports a
 node that stops answering (no loads within ``step_timeout_s``) instead of waiting forever.
 
 Services: ``/insect/inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
-:mod:`insect_sim.disturbance_requests`; a rejected call changes nothing and says why) and
+:mod:`insect_sim.dynamics.disturbance_requests`; a rejected call changes nothing and says why) and
 ``/insect/reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step).
 Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and TF
 (insect_msgs/TFMessage on /tf), every ``standard_topics_every_n_steps`` steps (the aero node
@@ -18,14 +18,12 @@ publishes the WrenchStamped every step).
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 
 import numpy as np
 import rclpy
 import rclpy.duration
-from rclpy.experimental import EventsExecutor
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -34,22 +32,26 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_aero.nodes.graph import (LOCKSTEP_QOS, run_nodes, SERVICE_INJECT, SERVICE_RESET,
-                                     TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_KINEMATICS,
-                                     TOPIC_ODOM, TOPIC_STATE, TOPIC_TF, TOPIC_WRENCH)
+from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_RESET, TOPIC_CLOCK,
+                                       TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
+                                       TOPIC_WRENCH)
+from insect_sim.graph.process import run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent, TFMessage
 from insect_msgs.srv import InjectDisturbance
 
-from ..coupling import AeroSample, advance
-from ..disturbance_requests import (DisturbanceLimits, DisturbanceRejected, DisturbanceRequest,
-                                    apply_request, parse_request)
-from ..periodic_orbit import find_periodic_orbit
-from ..responses import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
-from .sim_setup import declare_simulation_parameters, stamp_from_seconds
+from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, DisturbanceRequest, apply_request, parse_request
+from insect_sim.dynamics.disturbances import DisturbanceError
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.stepper import AeroSample, advance
+from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
+from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
+from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 EXIT_DONE = 0
 EXIT_STALLED = 3
 EXIT_NOT_MATCHED = 4
+#: wall time to wait for a step's loads before reporting the node that stopped answering
+STEP_TIMEOUT_S = 10.0
 
 
 def _float_param(node, name, default, low, high, description):
@@ -72,16 +74,16 @@ def parse_script(text: str):
     try:
         entries = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"disturbance_script is not valid JSON: {exc}") from None
+        raise DisturbanceError(f"disturbance_script is not valid JSON: {exc}") from None
     if not isinstance(entries, list):
-        raise ValueError("disturbance_script must be a JSON list")
+        raise DisturbanceError("disturbance_script must be a JSON list")
     out = []
     for i, entry in enumerate(entries):
         if not isinstance(entry, dict) or "at_step" not in entry or not isinstance(entry.get("values"), dict):
-            raise ValueError(f"disturbance_script[{i}] must be {{'at_step': int, 'values': {{...}}}}")
+            raise DisturbanceError(f"disturbance_script[{i}] must be {{'at_step': int, 'values': {{...}}}}")
         step = entry["at_step"]
         if isinstance(step, bool) or not isinstance(step, int) or step < 0:
-            raise ValueError(f"disturbance_script[{i}].at_step must be a non-negative integer")
+            raise DisturbanceError(f"disturbance_script[{i}].at_step must be a non-negative integer")
         names = list(entry["values"].keys())
         out.append((step, names, [entry["values"][n] for n in names], str(entry.get("description", ""))))
     return out
@@ -93,7 +95,7 @@ class DynamicsNode(Node):
         self.setup = declare_simulation_parameters(self)
         s = self.setup
         self._max_steps = _int_param(self, "max_steps", 0, 0, 2**62, "stop after this many steps (0: run until stopped)")
-        self._timeout_s = _float_param(self, "step_timeout_s", 5.0, 0.1, 3600.0,
+        self._timeout_s = _float_param(self, "step_timeout_s", STEP_TIMEOUT_S, 0.1, 3600.0,
                                        "wall time to wait for the loads of a step before reporting the aero node")
         self._startup_timeout_s = _float_param(self, "startup_timeout_s", 60.0, 1.0, 3600.0,
                                                "wall time to wait for the graph to be matched")
@@ -109,10 +111,13 @@ class DynamicsNode(Node):
                                          "recorders to wait for on the standard topics (odom, tf)")
         self._std_every = _int_param(self, "standard_topics_every_n_steps", 4, 0, 1_000_000,
                                      "publish Odometry/TF/Wrench every n steps (0: never)")
+        limits = DisturbanceLimits()
         self._limits = DisturbanceLimits(
-            _float_param(self, "max_velocity_disturbance_nd", 0.05, 0.0, 1.0, "largest |du|, |dw| accepted (U)"),
-            _float_param(self, "max_rate_disturbance_nd", 0.05, 0.0, 2.0, "largest |dq| accepted (U/c)"),
-            _float_param(self, "max_pitch_disturbance_rad", 0.2, 0.0, 1.5, "largest |dtheta| accepted (rad)"))
+            _float_param(self, "max_velocity_disturbance_nd", limits.velocity_nd, 0.0, 1.0,
+                         "largest |du|, |dw| accepted (U)"),
+            _float_param(self, "max_rate_disturbance_nd", limits.rate_nd, 0.0, 2.0, "largest |dq| accepted (U/c)"),
+            _float_param(self, "max_pitch_disturbance_rad", limits.pitch_rad, 0.0, 1.5,
+                         "largest |dtheta| accepted (rad)"))
         script = self.declare_parameter("disturbance_script", "", ParameterDescriptor(
             description='JSON list of {"at_step": k, "values": {"du_nd": 0.01, ...}, "description": ""}',
             read_only=True)).value
@@ -170,7 +175,7 @@ class DynamicsNode(Node):
         try:
             req = parse_request(request.names, request.values, self._limits, self.setup.system,
                                 at * self.setup.system.dt_s, request.description)
-        except DisturbanceRejected as exc:
+        except DisturbanceError as exc:
             response.accepted = False
             response.message = f"rejected: {exc}"
             return response
@@ -251,9 +256,9 @@ class DynamicsNode(Node):
         msg = BodyState(step_index=self._k, wingbeat_index=self._k // s.system.steps_per_wingbeat,
                         phase=(self._k % s.system.steps_per_wingbeat) / s.system.steps_per_wingbeat,
                         u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]), theta_rad=float(y[3]),
-                        x_m=float(y[4]), z_m=float(y[5]), u_nd=float(y[0]) / sc.velocity_m_s,
-                        w_nd=float(y[1]) / sc.velocity_m_s, q_nd=float(y[2]) * sc.time_s,
-                        x_nd=float(y[4]) / sc.chord_m, z_nd=float(y[5]) / sc.chord_m, time_nd=t / sc.time_s,
+                        x_m=float(y[4]), z_m=float(y[5]), u_nd=sc.velocity_nd(float(y[0])),
+                        w_nd=sc.velocity_nd(float(y[1])), q_nd=sc.rate_nd(float(y[2])),
+                        x_nd=sc.length_nd(float(y[4])), z_nd=sc.length_nd(float(y[5])), time_nd=sc.time_nd(t),
                         status=self._status)
         msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad = dev.tolist()
         msg.header.stamp = stamp
@@ -264,19 +269,11 @@ class DynamicsNode(Node):
             self._publish_standard(stamp, y)
 
     def _publish_standard(self, stamp, y) -> None:
-        # REP 103: ROS world (odom) x forward, y left, z up; body (base_link) x forward, y left,
-        # z up. Paper axes map by diag(1, -1, -1); a nose-up pitch theta is -theta about ROS y.
         odom = Odometry()
         odom.header.stamp = stamp
         odom.header.frame_id = "odom"
         odom.child_frame_id = "base_link"
-        odom.pose.pose.position.x = float(y[4])
-        odom.pose.pose.position.z = -float(y[5])
-        odom.pose.pose.orientation.y = math.sin(-0.5 * float(y[3]))
-        odom.pose.pose.orientation.w = math.cos(-0.5 * float(y[3]))
-        odom.twist.twist.linear.x = float(y[0])
-        odom.twist.twist.linear.z = -float(y[1])
-        odom.twist.twist.angular.y = -float(y[2])
+        fill_odometry(odom, y)
         self._pub_odom.publish(odom)
         tf = TransformStamped()
         tf.header = odom.header
@@ -294,9 +291,7 @@ class DynamicsNode(Node):
         if step != self._k:
             self.get_logger().error(f"loads of step {step} received at step {self._k}: ignored")
             return
-        # back from REP 103 to the paper's body axes: exact sign flips
-        f, m = msg.wrench.force, msg.wrench.torque
-        loads = AeroSample(self._k * s.system.dt_s, f.x, -f.z, -m.y)
+        loads = AeroSample(self._k * s.system.dt_s, *longitudinal_loads_from_wrench(msg.wrench))
         self._y = advance(s.system, self._y, loads, self._k * s.system.dt_s, s.system.dt_s)
         self._k += 1
         self._last_progress = time.monotonic()

@@ -25,11 +25,11 @@ import signal
 import sys
 import time
 
+from insect_sim.graph.contract import TOPIC_CLOCK
 from insect_sim.recording import bag_io
 from insect_sim.recording.qos import playback_qos, profiles_from_yaml
 
 NODE_NAME = 'insect_hover_player'
-CLOCK_TOPIC = '/clock'
 PUBLISHER_DEPTH = 1000
 
 
@@ -119,11 +119,12 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
                for t in played}
     except (ImportError, AttributeError, ValueError) as error:
         return _error(f'{path}: cannot play: {error}')
-    make_clock = clock and CLOCK_TOPIC not in played
+    make_clock = clock and TOPIC_CLOCK not in played
 
     import rclpy
-    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
+
+    from insect_sim.graph.process import NodeSession
 
     stopped: list[int] = []
 
@@ -132,9 +133,9 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
-    context = rclpy.Context()
-    rclpy.init(args=ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node(NODE_NAME, context=context)
+    session = NodeSession(lambda context: rclpy.create_node(NODE_NAME, context=context), ros_args,
+                          spin=False)
+    node = session.node
     published = {t: 0 for t in played}
     try:
         pubs = {t: node.create_publisher(classes[t], t, qos[t]) for t in played}
@@ -142,7 +143,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
         if make_clock:
             from insect_sim.recording.qos import QosValues
             clock_pub = node.create_publisher(
-                Clock, CLOCK_TOPIC, rclpy_qos(QosValues(history='keep_all',
+                Clock, TOPIC_CLOCK, rclpy_qos(QosValues(history='keep_all',
                                                         depth=PUBLISHER_DEPTH)))
         if wait_for_subscribers > 0:
             waited = wait_topics or played
@@ -202,8 +203,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
               file=sys.stderr, flush=True)
         return 1
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        session.close()
     total = sum(published.values())
     print(f'player: published {total} messages on {len(played)} topics'
           + (f' (+{clock_count} /clock)' if clock_pub else '')
@@ -221,13 +221,8 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from rclpy.utilities import remove_ros_args
-    argv = sys.argv if argv is None else ['player', *argv]
-    parser = argparse.ArgumentParser(prog='player', description=__doc__.split('\n\n')[0],
-                                     epilog='See docs/recording.md.')
-    add_arguments(parser)
-    args = parser.parse_args(remove_ros_args(argv)[1:])
-    return run(args, ros_args=argv)
+    from insect_sim.graph.process import command_main
+    return command_main('player', sys.modules[__name__], argv)
 
 
 if __name__ == '__main__':

@@ -29,12 +29,12 @@ import sys
 import time
 from dataclasses import dataclass
 
-from insect_aero.nodes.graph import StopFlag
+from insect_sim.graph.contract import TOPIC_CLOCK
+from insect_sim.graph.process import NodeSession, StopFlag
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 
 NODE_NAME = 'insect_hover_recorder'
-CLOCK_TOPIC = '/clock'
 #: Topics every node has; left out unless asked for with --topics.
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
@@ -181,7 +181,7 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             writer.add_topic(topic, type_name, definition, profiles_to_yaml(offered), extra)
             entry = _Topic(topic, type_name, stamp_at_start)
             self.topics[topic] = entry
-            callback = self.on_clock if topic == CLOCK_TOPIC else self._on_message(entry)
+            callback = self.on_clock if topic == TOPIC_CLOCK else self._on_message(entry)
             self.create_subscription(cls, topic, callback, rclpy_qos(recording_qos(offered)),
                                      raw=True)
             log(f'recorder: subscribed {topic} ({type_name})')
@@ -204,8 +204,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             if now is not None:
                 self.clock_ns = now
             log_time = self.clock_ns or 0
-            self.writer.write(CLOCK_TOPIC, data, log_time, log_time)
-            self.topics[CLOCK_TOPIC].count += 1
+            self.writer.write(TOPIC_CLOCK, data, log_time, log_time)
+            self.topics[TOPIC_CLOCK].count += 1
             self.last_message_monotonic = time.monotonic()
 
     return RecorderNode()
@@ -240,20 +240,15 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         print(f'recorder: error: {output}: cannot create: {error}', file=sys.stderr)
         return 2
 
-    import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
 
     flag = StopFlag().install()
-    context = rclpy.Context()
-    rclpy.init(args=ros_args, context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    session = node = None
     try:
-        node = _make_node(writer, context=context, only_topics=only_topics, exclude=exclude,
-                          discovery_period_s=discovery_period_s, log=log)
-        executor = EventsExecutor(context=context)
-        executor.add_node(node)
+        session = NodeSession(lambda context: _make_node(
+            writer, context=context, only_topics=only_topics, exclude=exclude,
+            discovery_period_s=discovery_period_s, log=log), ros_args)
+        node, context, executor = session.node, session.context, session.executor
         log(f'recorder: recording {output} (compression {writer.compression.name.lower()}, '
             f'chunks of {chunk_size} bytes)')
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
@@ -267,9 +262,8 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         pass
     finally:
         writer.finish()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        if session is not None:
+            session.close()
     topics = node.topics if node is not None else {}
     print(f'recorder: wrote {writer.message_count} messages on {len(topics)} topics to {output} '
           f'({writer.bytes_written / 1e6:.3f} MB, finalised)', flush=True)
@@ -292,13 +286,8 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from rclpy.utilities import remove_ros_args
-    argv = sys.argv if argv is None else ['recorder', *argv]
-    parser = argparse.ArgumentParser(prog='recorder', description=__doc__.split('\n\n')[0],
-                                     epilog='See docs/recording.md.')
-    add_arguments(parser)
-    args = parser.parse_args(remove_ros_args(argv)[1:])
-    return run(args, ros_args=argv)
+    from insect_sim.graph.process import command_main
+    return command_main('recorder', sys.modules[__name__], argv)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,61 @@
+"""Parameters every simulation node declares, and the library objects built from them once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+
+from insect_aero.insects import InsectParams, load_insect
+from insect_aero.nondim import ReferenceScales
+from insect_stability.trim import TrimResult, solve_trim
+
+from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
+from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, HELD_STRATEGIES
+from insect_sim.graph.contract import DEFAULT_INSECT, DEFAULT_STEPS_PER_WINGBEAT
+
+
+@dataclass(frozen=True)
+class SimulationSetup:
+    insect: InsectParams
+    trim: TrimResult
+    system: BodyWingSystem
+    load_mode: str
+
+    @property
+    def scales(self) -> ReferenceScales:
+        return self.system.scales
+
+
+def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
+    if load_mode not in HELD_STRATEGIES:
+        raise ValueError(f"load_mode must be one of {HELD_STRATEGIES}, got {load_mode!r}")
+    insect = load_insect(insect_name)
+    trim = solve_trim(insect).require()
+    return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
+
+
+def declare_simulation_parameters(node) -> SimulationSetup:
+    """Declare ``insect``, ``steps_per_wingbeat`` and ``load_mode`` (read-only) and build the setup.
+
+    Invalid values raise (the node does not start) with a message naming the parameter.
+    """
+    insect = declare_insect(node)
+    steps = declare_steps_per_wingbeat(node)
+    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
+        description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}", read_only=True)).value
+    return build_setup(insect, steps, mode)
+
+
+def declare_insect(node) -> str:
+    """Declare the read-only ``insect`` parameter (every node of the graph has it)."""
+    return node.declare_parameter("insect", DEFAULT_INSECT, ParameterDescriptor(
+        description="built-in insect (hoverfly, dronefly, cranefly, hawkmoth, bumblebee) or path "
+                    "of an insect YAML file", read_only=True)).value
+
+
+def declare_steps_per_wingbeat(node) -> int:
+    """Declare the read-only ``steps_per_wingbeat`` parameter (the lock-step time step)."""
+    return node.declare_parameter("steps_per_wingbeat", DEFAULT_STEPS_PER_WINGBEAT, ParameterDescriptor(
+        description="lock-step steps per wingbeat", read_only=True,
+        integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
