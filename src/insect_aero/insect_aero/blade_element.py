@@ -111,6 +111,19 @@ class BodyMotion:
 
 
 @dataclass(frozen=True)
+class StripAir:
+    """Air velocity at every strip and sample of the right wing (body axes; x and z: a field of
+    longitudinal motion, mirror-symmetric for the left wing), arrays (N, S), and its material
+    rate along the strip path (m/s^2). The strip velocities of (B1, B7) and the Munk term of (B9)
+    are taken relative to it (docs/physics.md, "Per-strip air velocity")."""
+
+    u_m_s: np.ndarray
+    w_m_s: np.ndarray
+    u_rate_m_s2: np.ndarray
+    w_rate_m_s2: np.ndarray
+
+
+@dataclass(frozen=True)
 class Loads:
     """Force (N) and moment about the body centre of mass (N m), body axes; arrays (N, 3)."""
 
@@ -380,12 +393,50 @@ def body_motion_components(body: BodyMotion) -> np.ndarray:
     return out
 
 
-def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np.ndarray) -> np.ndarray:
+def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np.ndarray,
+                          air: StripAir | None = None) -> np.ndarray:
     """Stage (b): loads of the right wing from the geometry of N samples and the body motion
-    ``motion`` (B, 7) (:func:`body_motion_components`; N and B equal, or one of them 1).
+    ``motion`` (B, 7) (:func:`body_motion_components`; N and B equal, or one of them 1), with
+    the air at rest or moving at ``air`` ((N or B, S) arrays).
 
     Returns (max(N, B), 21): force and moment (N, N m; about the body CM, body axes) of the
     translational, rotational and added-mass parts, then the added-mass impulse (N s)."""
+    k = model.strip_constants
+    strip, b = _strip_rows(model, geometry, motion, air)
+    # strip sums, the q, u, w products of (B6, B9), and the outputs (see wing_geometry)
+    coef = np.empty((b, _N_COEF))
+    sums = coef[:, :_N_SUMS].reshape(b, _N_ROWS, _N_WEIGHTS)
+    np.matmul(strip, k.weights, out=sums)
+    _motion_products(coef, sums, motion)
+    if air is not None:
+        _air_munk_products(coef, strip, air, k)
+    if len(geometry) == 1:
+        return np.matmul(coef, geometry.basis[0])
+    return np.matmul(coef[:, None, :], geometry.basis)[:, 0]
+
+
+def right_wing_strip_forces(model: "WingModel", geometry: WingGeometry, motion: np.ndarray,
+                            air: StripAir | None = None) -> np.ndarray:
+    """The translational + rotational (circulatory) force of every strip of the right wing, the
+    terms of the strip sums of :func:`right_wing_load_array` one strip at a time: (N, S, 3) (N,
+    body axes). (Their sum over strips is that function's F_tr + F_rot, to rounding; tested.)"""
+    k = model.strip_constants
+    strip, b = _strip_rows(model, geometry, motion, air)
+    s = k.n_strips
+    coef = np.zeros((b, s, _N_COEF))
+    # per-strip "sums": the strip's row times its weight
+    sums = coef[:, :, :_N_SUMS].reshape(b, s, _N_ROWS, _N_WEIGHTS)
+    sums[:] = strip.transpose(0, 2, 1)[:, :, :, None] * k.weights[None, :, None, :]
+    q = motion[:, _MQ, None, None]
+    coef[:, :, _Q_VC_C2:_Q_VC_C2X + 1] = sums[:, :, _VC, _WC2:] * q
+    basis = geometry.basis.reshape(len(geometry), _N_COEF, _N_OUT, 3)
+    forces = basis[:, :, [_F_TR, _F_ROT], :].sum(axis=2)       # (N, 43, 3): F_tr + F_rot per unit sum
+    return np.einsum("bsk,bkj->bsj", coef, np.broadcast_to(forces, (b,) + forces.shape[1:]))
+
+
+def _strip_rows(model: "WingModel", geometry: WingGeometry, motion: np.ndarray,
+                air: StripAir | None) -> tuple[np.ndarray, int]:
+    """The strip buffer (B, 7, S) of stage (b): velocities (B1, B7) and forces (B2-B5)."""
     k = model.strip_constants
     s = k.n_strips
     n_geom = len(geometry)
@@ -398,6 +449,13 @@ def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np
         strip[:, :_N_FIELDS] = np.matmul(motion, geometry.velocity[0]).reshape(b, _N_FIELDS, s)
     else:
         strip[:, :_N_FIELDS] = np.matmul(motion[:, None, :], geometry.velocity).reshape(b, _N_FIELDS, s)
+    if air is not None:
+        # relative to the air: the air velocity a enters every field as a body velocity -a, its
+        # material rate as a body acceleration -a_dot (the u, w, u_dot, w_dot rows of B1, B7)
+        vel = geometry.velocity.reshape(n_geom, _N_MOTION, _N_FIELDS, s)
+        strip[:, :_N_FIELDS] -= (air.u_m_s[:, None, :] * vel[:, _MU] + air.w_m_s[:, None, :] * vel[:, _MW]
+                                 + air.u_rate_m_s2[:, None, :] * vel[:, _MUD]
+                                 + air.w_rate_m_s2[:, None, :] * vel[:, _MWD])
     v_n, v_c = strip[:, _VN], strip[:, _VC]
     speed = np.hypot(v_c, v_n)
     # (B2) angle of attack in [0, 90 deg]: a trailing-edge-first strip is a plate with its edges swapped
@@ -418,17 +476,25 @@ def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np
     arm = np.copysign(k.quarter_chord - k.cp_slope_chord * alpha, v_c)
     arm += k.arm_mid_chord
     np.multiply(arm, minus_f_n, out=strip[:, _MINUS_XCP_FN])
-    # strip sums, the q, u, w products of (B6, B9), and the outputs (see wing_geometry)
-    coef = np.empty((b, _N_COEF))
-    sums = coef[:, :_N_SUMS].reshape(b, _N_ROWS, _N_WEIGHTS)
-    np.matmul(strip, k.weights, out=sums)
+    return strip, b
+
+
+def _motion_products(coef: np.ndarray, sums: np.ndarray, motion: np.ndarray) -> None:
+    """The strip sums multiplied by a body-motion component: q in (B6, B9), u and w in the Munk
+    term -V x P_s of (B9)."""
     q = motion[:, _MQ, None]
     coef[:, _Q_VC_C2:_Q_VC_C2X + 1] = sums[:, _VC, _WC2:] * q
     coef[:, _Q_VNM_C2:_Q_VNM_C2X + 1] = sums[:, _VNM, _WC2:] * q
     coef[:, _U_VNM_C2:_W_VNM_C2 + 1] = motion[:, _MU:_MW + 1] * sums[:, _VNM, _WC2, None]
-    if n_geom == 1:
-        return np.matmul(coef, geometry.basis[0])
-    return np.matmul(coef[:, None, :], geometry.basis)[:, 0]
+
+
+def _air_munk_products(coef: np.ndarray, strip: np.ndarray, air: StripAir, k: _StripConstants) -> None:
+    """The Munk term with the velocity relative to the air, -sum (V - a_i) x P_i: the u, w
+    products become sum (u - a_u,i) c_i^2 v_nm,i and likewise for w."""
+    c2 = k.weights[:, _WC2]
+    v_nm = strip[:, _VNM]
+    coef[:, _U_VNM_C2] -= (air.u_m_s * v_nm) @ c2
+    coef[:, _W_VNM_C2] -= (air.w_m_s * v_nm) @ c2
 
 
 def pair_longitudinal_loads(loads: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -452,9 +518,11 @@ def breakdown_from_array(loads: np.ndarray) -> WingLoadBreakdown:
                              Loads(loads[:, 12:15], loads[:, 15:18]), loads[:, 18:21])
 
 
-def wing_loads(model: "WingModel", geometry: WingGeometry, body: BodyMotion) -> WingLoadBreakdown:
-    """Stage (b) as a breakdown: loads of the right wing from its geometry and the body motion."""
-    return breakdown_from_array(right_wing_load_array(model, geometry, body_motion_components(body)))
+def wing_loads(model: "WingModel", geometry: WingGeometry, body: BodyMotion,
+               air: StripAir | None = None) -> WingLoadBreakdown:
+    """Stage (b) as a breakdown: loads of the right wing from its geometry and the body motion
+    (relative to the air moving at ``air``, if given)."""
+    return breakdown_from_array(right_wing_load_array(model, geometry, body_motion_components(body), air))
 
 
 def right_wing_loads(model: WingModel, angles: WingAngles, body: BodyMotion,

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from insect_aero.blade_element import (BodyMotion, both_wing_loads, drag_coefficient,
+from insect_aero.blade_element import (BodyMotion, StripAir, both_wing_loads, right_wing_strip_forces,
+                                       body_motion_components, wing_geometry, wing_loads, drag_coefficient,
                                        lift_coefficient, right_wing_loads, wing_model)
 from insect_aero.cycle_means import mean_coefficients, sample_times
 from insect_aero.insects import load_insect
@@ -47,8 +48,9 @@ def test_revolving_wing_reproduces_the_coefficient_fit(alpha_deg):
     assert np.allclose(loads.rotational.force_n, 0.0, atol=1e-20)
 
 
-def _slow_reference(model, angles, body):
-    """Loop over samples and strips with plain floats: an independent oracle."""
+def _slow_reference(model, angles, body, air=None):
+    """Loop over samples and strips with plain floats: an independent oracle. ``air``: a StripAir
+    (the velocities relative to the moving air, the Munk term with the relative velocity)."""
     def cross(a, b):
         return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
@@ -83,11 +85,15 @@ def _slow_reference(model, angles, body):
         wb = [0.0, body.q_rad_s, 0.0]
         F = [0.0, 0.0, 0.0]
         M = [0.0, 0.0, 0.0]
-        for r, c in zip(model.strips.radius_m, model.strips.chord_m):
+        for j, (r, c) in enumerate(zip(model.strips.radius_m, model.strips.chord_m)):
             dr = model.strips.width_m
+            a, a_dot = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+            if air is not None:
+                a = [air.u_m_s[i, j], 0.0, air.w_m_s[i, j]]
+                a_dot = [air.u_rate_m_s2[i, j], 0.0, air.w_rate_m_s2[i, j]]
             rho_a = scale(r, e_s)
             p_a = add(hinge, rho_a)
-            v = add(V, cross(wb, p_a), cross(w_rel, rho_a))
+            v = add(V, cross(wb, p_a), cross(w_rel, rho_a), scale(-1, a))
             vc, vn = dot(v, e_c), dot(v, e_n)
             sp = math.hypot(vc, vn)
             alpha = math.atan2(abs(vn), abs(vc))
@@ -109,11 +115,11 @@ def _slow_reference(model, angles, body):
             m_rot = cross(p_m, f_rot)
             rho_m = add(rho_a, scale((x0 - 0.5) * c, e_c))
             pdot = cross(w_rel, rho_m)
-            v_m = add(V, cross(wb, p_m), pdot)
+            v_m = add(V, cross(wb, p_m), pdot, scale(-1, a))
             ma = math.pi * rho * c * c * dr / 4
             vnm = dot(v_m, e_n)
             P = scale(ma * vnm, e_n)
-            vm_rate = add(cross(wb, pdot), cross(w_rel_dot, rho_m), cross(w_rel, pdot))
+            vm_rate = add(cross(wb, pdot), cross(w_rel_dot, rho_m), cross(w_rel, pdot), scale(-1, a_dot))
             en_rate = cross(w_rel, e_n)
             vnm_rate = dot(vm_rate, e_n) + dot(v_m, en_rate)
             Pdot = add(scale(ma * vnm_rate, e_n), scale(ma * vnm, en_rate))
@@ -137,6 +143,57 @@ def test_vectorised_loads_match_the_slow_loop_reference(name):
     f_ref, m_ref = _slow_reference(model, angles, body)
     assert np.max(np.abs(fast.force_n - f_ref)) < 1e-12 * np.max(np.abs(f_ref))
     assert np.max(np.abs(fast.moment_nm - m_ref)) < 1e-12 * np.max(np.abs(m_ref))
+
+
+def _some_air(n, s, seed=3):
+    rng = np.random.default_rng(seed)
+    return StripAir(*(scale * rng.standard_normal((n, s)) for scale in (0.4, 0.8, 30.0, 60.0)))
+
+
+@pytest.mark.parametrize("name", ["hoverfly", "bumblebee"])
+def test_loads_relative_to_a_per_strip_air_velocity_match_the_slow_loop(name):
+    insect = load_insect(name)
+    model = wing_model(insect, n_strips=12)
+    kin = kinematics_for(insect, math.radians(25), math.radians(35), math.radians(4))
+    angles = wing_angles(kin, sample_times(kin, 24))
+    body = BodyMotion(u_m_s=0.3, w_m_s=-0.2, q_rad_s=15.0)
+    air = _some_air(24, 12)
+    fast = wing_loads(model, wing_geometry(model, angles), body, air).total
+    f_ref, m_ref = _slow_reference(model, angles, body, air)
+    assert np.max(np.abs(fast.force_n - f_ref)) < 1e-12 * np.max(np.abs(f_ref))
+    assert np.max(np.abs(fast.moment_nm - m_ref)) < 1e-12 * np.max(np.abs(m_ref))
+
+
+def test_no_air_and_still_air_give_the_same_floats_and_uniform_air_is_a_body_velocity():
+    kin = kinematics_for(HOVERFLY, math.radians(25), math.radians(35), math.radians(4))
+    angles = wing_angles(kin, sample_times(kin, 40))
+    geometry = wing_geometry(MODEL, angles)
+    body = BodyMotion(u_m_s=0.3, w_m_s=-0.2, q_rad_s=15.0)
+    plain = wing_loads(MODEL, geometry, body)
+    zeros = np.zeros((40, MODEL.strip_constants.n_strips))
+    still = wing_loads(MODEL, geometry, body, StripAir(zeros, zeros, zeros, zeros))
+    for part in ("translational", "rotational", "added_mass"):
+        assert np.array_equal(getattr(plain, part).force_n, getattr(still, part).force_n)
+        assert np.array_equal(getattr(plain, part).moment_nm, getattr(still, part).moment_nm)
+    # a uniform, steady air velocity a is the body moving at V - a
+    a_u, a_w = 0.1, -0.9
+    moving = wing_loads(MODEL, geometry, body, StripAir(zeros + a_u, zeros + a_w, zeros, zeros)).total
+    shifted = wing_loads(MODEL, geometry, BodyMotion(u_m_s=0.3 - a_u, w_m_s=-0.2 - a_w, q_rad_s=15.0)).total
+    assert np.allclose(moving.force_n, shifted.force_n, rtol=0, atol=1e-13 * np.abs(shifted.force_n).max())
+    assert np.allclose(moving.moment_nm, shifted.moment_nm, rtol=0, atol=1e-13 * np.abs(shifted.moment_nm).max())
+
+
+def test_strip_forces_add_up_to_the_circulatory_force():
+    kin = kinematics_for(HOVERFLY, math.radians(25), math.radians(35), math.radians(4))
+    angles = wing_angles(kin, sample_times(kin, 40))
+    geometry = wing_geometry(MODEL, angles)
+    motion = body_motion_components(BodyMotion(u_m_s=0.3, w_m_s=-0.2, q_rad_s=15.0))
+    air = _some_air(40, MODEL.strip_constants.n_strips)
+    per_strip = right_wing_strip_forces(MODEL, geometry, motion, air)
+    loads = wing_loads(MODEL, geometry, BodyMotion(u_m_s=0.3, w_m_s=-0.2, q_rad_s=15.0), air)
+    circulatory = loads.translational.force_n + loads.rotational.force_n
+    assert per_strip.shape == (40, MODEL.strip_constants.n_strips, 3)
+    assert np.allclose(per_strip.sum(axis=1), circulatory, rtol=0, atol=1e-12 * np.abs(circulatory).max())
 
 
 def test_strip_and_phase_convergence():
