@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from insect_aero.blade_element import (BodyMotion, Loads, WingGeometry, WingModel, both_wing_loads, wing_geometry,
+from insect_aero.blade_element import (BodyMotion, Loads, StripAir, WingGeometry, WingModel, both_wing_loads, wing_geometry,
                                       wing_loads)
 from insect_aero.kinematics import WingKinematicsParams, wing_angles
 from insect_aero.nondim import ReferenceScales
@@ -83,19 +83,24 @@ def cycle_geometry(model: WingModel, kin: WingKinematicsParams, n_phase: int = D
 
 def mean_breakdown(model: WingModel, kin: WingKinematicsParams, scales: ReferenceScales,
                    u_nd: float = 0.0, w_nd: float = 0.0, q_nd: float = 0.0,
-                   n_phase: int = DEFAULT_PHASES, geometry: CycleGeometry | None = None) -> MeanBreakdown:
+                   n_phase: int = DEFAULT_PHASES, geometry: CycleGeometry | None = None,
+                   air: StripAir | None = None) -> MeanBreakdown:
     """Cycle-mean X+, Z+, M+ of the wing pair with the body in steady motion (u, w, q), per part.
 
     The total is the mean of the summed loads (not the sum of the part means), so it is the
     same floating-point number as :func:`mean_coefficients`. ``geometry`` (of the same
     ``kin`` and ``n_phase``) skips the geometry stage; the loads are the same floats
-    (both_wing_loads is that stage followed by wing_loads; tested)."""
+    (both_wing_loads is that stage followed by wing_loads; tested). ``air``: the air velocity
+    at the strips of the right wing at the ``n_phase`` samples (the left wing sees its mirror
+    image), for the local inflow."""
     body = BodyMotion(u_m_s=scales.velocity_si(u_nd), w_m_s=scales.velocity_si(w_nd),
                       q_rad_s=scales.rate_si(q_nd))
+    if air is not None and geometry is None:
+        geometry = cycle_geometry(model, kin, n_phase)
     if geometry is not None:
         if geometry.kinematics != kin or geometry.n_phase != n_phase:
             raise ValueError("cycle geometry of other kinematics or phase count")
-        loads = wing_loads(model, geometry.geometry, body).both_wings()
+        loads = wing_loads(model, geometry.geometry, body, air).both_wings()
     else:
         angles = wing_angles(kin, sample_times(kin, n_phase))
         frames = wing_frames(angles, kin.stroke_plane_angle_rad)

@@ -37,6 +37,10 @@ Phi R^2, not projected) and v is normal to it, balanced with the normal force W 
 rotor convention above). The alternative (v along the mean force, area projected on the
 horizontal, Phi R^2 cos beta) changes v_trim by the factor 1/cos beta = 1.0055 and its vertical
 component by cos^(-1/2) beta; both are below the other uncertainties of the model.
+
+``local``    blade-element momentum theory per annulus x stroke-sector cell, each cell with its
+             own induced velocity and climb velocity (including q x): ``insect_aero.local_inflow``.
+             Same disk, normal and k as ``uniform``; ``n_sectors`` stroke sectors (default 16).
 """
 
 from __future__ import annotations
@@ -45,14 +49,18 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from insect_aero.blade_element import WingModel
-from insect_aero.cycle_means import DEFAULT_PHASES, CycleGeometry, MeanBreakdown, mean_breakdown
+import numpy as np
+
+from insect_aero import local_inflow
+from insect_aero.blade_element import BodyMotion, WingModel
+from insect_aero.cycle_means import (DEFAULT_PHASES, CycleGeometry, MeanBreakdown, cycle_geometry, mean_breakdown,
+                                     sample_times)
 from insect_aero.insects import InsectParams
 from insect_aero.kinematics import WingKinematicsParams
 from insect_aero.nondim import ReferenceScales
 from insect_aero.planform import hinge_position_m
 
-INFLOW_MODELS = ("none", "uniform")
+INFLOW_MODELS = ("none", "uniform", "local")
 #: Ellington (1984 V/VI) induced-power factor: 1 is the ideal Rankine-Froude disk.
 DEFAULT_INDUCED_POWER_FACTOR = 1.0
 #: the momentum solve stops when |T - momentum| < this fraction of T (or the step is below
@@ -60,6 +68,8 @@ DEFAULT_INDUCED_POWER_FACTOR = 1.0
 SOLVER_RESIDUAL_TOLERANCE = 1e-11
 SOLVER_STEP_TOLERANCE = 1e-13
 SOLVER_MAX_ITERATIONS = 60
+#: allowed stroke-sector counts of the local cells
+MIN_SECTORS, MAX_SECTORS = 2, 256
 
 
 class InflowError(RuntimeError):
@@ -72,6 +82,8 @@ class InflowModel:
 
     name: str = "none"
     induced_power_factor: float = DEFAULT_INDUCED_POWER_FACTOR
+    #: stroke-angle sectors of the ``local`` cells (ignored by the other models)
+    n_sectors: int = local_inflow.DEFAULT_SECTORS
 
     def __post_init__(self) -> None:
         if self.name not in INFLOW_MODELS:
@@ -79,6 +91,8 @@ class InflowModel:
         k = self.induced_power_factor
         if not (math.isfinite(k) and 0.5 <= k <= 3.0):
             raise ValueError(f"induced_power_factor must be in [0.5, 3] (Ellington's k ~ 1.1-1.2), got {k!r}")
+        if not (isinstance(self.n_sectors, int) and MIN_SECTORS <= self.n_sectors <= MAX_SECTORS):
+            raise ValueError(f"n_sectors must be an integer in [{MIN_SECTORS}, {MAX_SECTORS}], got {self.n_sectors!r}")
 
     @property
     def active(self) -> bool:
@@ -86,8 +100,12 @@ class InflowModel:
 
     @property
     def label(self) -> str:
-        """``none``, ``uniform`` or ``uniform:K`` (the form :func:`inflow_from_spec` reads)."""
-        if self.name == "none" or self.induced_power_factor == DEFAULT_INDUCED_POWER_FACTOR:
+        """``none``, ``uniform``, ``uniform:K``, ``local``, ``local:K`` or ``local:K:N`` (the form
+        :func:`inflow_from_spec` reads)."""
+        k_default = self.induced_power_factor == DEFAULT_INDUCED_POWER_FACTOR
+        if self.name == "local" and self.n_sectors != local_inflow.DEFAULT_SECTORS:
+            return f"local:{self.induced_power_factor:g}:{self.n_sectors}"
+        if self.name == "none" or k_default:
             return self.name
         return f"{self.name}:{self.induced_power_factor:g}"
 
@@ -96,21 +114,28 @@ NO_INFLOW = InflowModel("none")
 
 
 def inflow_from_spec(spec: str) -> InflowModel:
-    """``none``, ``uniform`` or ``uniform:K`` (K = Ellington's induced-power factor k).
-    Raises ValueError naming the spec and the reason."""
-    name, _, factor = spec.strip().partition(":")
-    if name == "none" and factor:
+    """``none``, ``uniform[:K]`` or ``local[:K[:N]]`` (K = Ellington's induced-power factor k,
+    N = stroke sectors of the local cells). Raises ValueError naming the spec and the reason."""
+    name, _, rest = spec.strip().partition(":")
+    factor, _, sectors = rest.partition(":")
+    if name == "none" and rest:
         raise ValueError(f"inflow {spec!r}: the model 'none' takes no factor")
     if name not in INFLOW_MODELS:
-        raise ValueError(f"inflow {spec!r}: unknown model {name!r} (choose none, uniform or uniform:K)")
-    if not factor:
-        return InflowModel(name)
+        raise ValueError(f"inflow {spec!r}: unknown model {name!r} (choose none, uniform[:K] or local[:K[:N]])")
+    if sectors and name != "local":
+        raise ValueError(f"inflow {spec!r}: only 'local' takes a sector count")
+    if rest and not factor:
+        raise ValueError(f"inflow {spec!r}: empty induced-power factor")
     try:
-        k = float(factor)
+        k = float(factor) if factor else DEFAULT_INDUCED_POWER_FACTOR
     except ValueError:
         raise ValueError(f"inflow {spec!r}: the induced-power factor {factor!r} is not a number") from None
     try:
-        return InflowModel(name, k)
+        n = int(sectors) if sectors else local_inflow.DEFAULT_SECTORS
+    except ValueError:
+        raise ValueError(f"inflow {spec!r}: the sector count {sectors!r} is not an integer") from None
+    try:
+        return InflowModel(name, k, n)
     except ValueError as error:
         raise ValueError(f"inflow {spec!r}: {error}") from None
 
@@ -199,6 +224,8 @@ class InflowSolution:
     iterations: int            # thrust evaluations after the first one
     climb_m_s: float
     edgewise_m_s: float
+    #: ``local``: the cell field v_ij (S, J) in m/s (induced_velocity_m_s is its disk mean)
+    field_m_s: np.ndarray | None = None
 
 
 def solve_induced_velocity(disk: ActuatorDisk, thrust_at: Callable[[float], float], climb_m_s: float,
@@ -258,6 +285,9 @@ def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin:
     trim value). ``geometry``: see :func:`cycle_means.mean_breakdown`."""
     if not inflow.active:
         return mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase, geometry), None
+    if inflow.name == "local":
+        return _local_mean_loads(inflow, insect, model, kin, scales, u_nd, w_nd, q_nd, n_phase, induced_m_s,
+                                 start_m_s, geometry)
     disk = actuator_disk(insect, kin, inflow.induced_power_factor)
     u_ref = scales.velocity_m_s
     climb, edgewise = disk_velocity_m_s(disk, u_nd * u_ref, w_nd * u_ref, q_nd / scales.time_s)
@@ -278,3 +308,37 @@ def mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin:
     start = start_m_s if start_m_s is not None else trim_induced_velocity_m_s(insect, disk)
     solution = solve_induced_velocity(disk, lambda v: disk_thrust_n(disk, at(v), scales), climb, edgewise, start)
     return at(solution.induced_velocity_m_s), solution
+
+
+def _local_mean_loads(inflow: InflowModel, insect: InsectParams, model: WingModel, kin: WingKinematicsParams,
+                      scales: ReferenceScales, u_nd: float, w_nd: float, q_nd: float, n_phase: int,
+                      induced_m_s, start_m_s, geometry: CycleGeometry | None):
+    """:func:`mean_loads` of the ``local`` model: ``induced_m_s`` / ``start_m_s`` are cell fields
+    (S, J) (a float start: that value in every cell; default: the uniform trim value)."""
+    geometry = geometry if geometry is not None else cycle_geometry(model, kin, n_phase)
+    grid = local_inflow.cell_grid(model, kin, sample_times(kin, n_phase), inflow.n_sectors,
+                                  inflow.induced_power_factor)
+    body = BodyMotion(u_m_s=scales.velocity_si(u_nd), w_m_s=scales.velocity_si(w_nd), q_rad_s=scales.rate_si(q_nd))
+    disk = actuator_disk(insect, kin, inflow.induced_power_factor)
+    climb, edgewise = disk_velocity_m_s(disk, float(body.u_m_s), float(body.w_m_s), float(body.q_rad_s))
+    shape = grid.area_m2.shape
+    if induced_m_s is not None:
+        field = np.broadcast_to(np.asarray(induced_m_s, dtype=float), shape)
+        motion = local_inflow.body_motion_components(body)
+        thrust = local_inflow.cell_thrust_n(grid, model, geometry.geometry, motion, field)
+        cell_climb, cell_edgewise = local_inflow.cell_velocities(grid, body)
+        residual = thrust - local_inflow.momentum_thrust_n(grid, field, cell_climb, cell_edgewise)[0]
+        iterations, pair_thrust = 0, 2.0 * float(np.sum(thrust))
+        worst = float(residual.flat[np.argmax(np.abs(residual))])
+    else:
+        start = start_m_s if start_m_s is not None else trim_induced_velocity_m_s(insect, disk)
+        start = np.broadcast_to(np.asarray(start, dtype=float), shape)
+        try:
+            field, pair_thrust, worst, iterations = local_inflow.solve_cells(grid, model, geometry.geometry, body,
+                                                                             start)
+        except ValueError as error:
+            raise InflowError(str(error)) from None
+    means = mean_breakdown(model, kin, scales, u_nd, w_nd, q_nd, n_phase, geometry,
+                           air=local_inflow.strip_air(grid, field))
+    return means, InflowSolution(local_inflow.disk_mean(grid, field), pair_thrust, worst, iterations, climb,
+                                 edgewise, np.array(field))

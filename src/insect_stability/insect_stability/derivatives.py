@@ -104,7 +104,7 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
     scales = reference_scales(insect)
     values = np.asarray(points, dtype=float)
     kin = trim.kinematics
-    induced = trim.induced_velocity_m_s if inflow.active else None
+    induced = trim.inflow_state if inflow.active else None
     geometry = cycle_geometry(model, kin, n_phase)     # the kinematics stay at trim along the series
     parts = ("total",) + LOAD_PARTS
     rows = {p: [] for p in parts}
@@ -132,7 +132,7 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
     if inflow.active:
         tangents["frozen_inflow"] = _tangents(values, np.array(frozen) - np.array(_row(base_means.total)))[0]
         tangents["inflow_response"] = tuple(a - b for a, b in zip(tangents["total"], tangents["frozen_inflow"]))
-        v_nd = (np.array(v_rows) - induced) / scales.velocity_m_s
+        v_nd = (np.array(v_rows) - trim.induced_velocity_m_s) / scales.velocity_m_s
         slope = _tangents(values, v_nd[:, None])[0][0]
     d = data["total"]
     series = Series(variable, values, d[:, 0], d[:, 1], d[:, 2], rms,
