@@ -121,8 +121,11 @@ def test_inflow_models_side_by_side_in_json():
         assert key in uniform
 
 
-def test_bad_inflow_exits_2_naming_it():
-    proc = _run("--insect", "hoverfly", "--inflow", "none,sideways")
+@pytest.mark.parametrize("spec, word", [("none,sideways", "sideways"), ("local:1:1", "n_sectors"),
+                                        ("local:1:abc", "'abc'"), ("local:0.1", "induced_power_factor"),
+                                        ("uniform:1:16", "sector")])
+def test_bad_inflow_exits_2_naming_it(spec, word):
+    proc = _run("--insect", "hoverfly", "--inflow", spec)
     assert proc.returncode == 2
-    assert "sideways" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert word in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert proc.stdout == ""

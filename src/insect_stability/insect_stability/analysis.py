@@ -95,6 +95,8 @@ class HoverAnalysis:
                "induced_velocity_m_s": t.induced_velocity_m_s,
                "induced_velocity_U": t.induced_velocity_m_s / self.scales.velocity_m_s,
                "trim_momentum_residual_n": t.inflow_residual_n}
+        if self.inflow.name == "local":
+            out["n_sectors"] = self.inflow.n_sectors
         dr = self.derivative_result
         if dr is not None and dr.induced_velocity_slopes is not None:
             out["induced_velocity_slopes_U"] = dict(zip(("du", "dw", "dq"), dr.induced_velocity_slopes))

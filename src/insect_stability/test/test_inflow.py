@@ -141,8 +141,12 @@ def test_inflow_spec_parsing():
     assert inflow_from_spec("none") == NO_INFLOW
     assert inflow_from_spec("uniform:1.2") == InflowModel("uniform", 1.2)
     assert InflowModel("uniform", 1.2).label == "uniform:1.2" and UNIFORM.label == "uniform"
-    for bad, word in (("local", "local"), ("uniform:x", "'x'"), ("uniform:0", "induced_power_factor"),
-                      ("none:1.2", "none")):
+    assert inflow_from_spec("local") == InflowModel("local")
+    assert inflow_from_spec("local:1.2:32") == InflowModel("local", 1.2, 32)
+    assert InflowModel("local", 1.0, 32).label == "local:1:32" and InflowModel("local", 1.2).label == "local:1.2"
+    for bad, word in (("sideways", "sideways"), ("uniform:x", "'x'"), ("uniform:0", "induced_power_factor"),
+                      ("none:1.2", "none"), ("uniform:1:16", "sector"), ("local:1:x", "'x'"),
+                      ("local:1:1", "n_sectors"), ("local:1:1000", "n_sectors"), ("local::16", "empty")):
         with pytest.raises(ValueError, match=word):
             inflow_from_spec(bad)
 

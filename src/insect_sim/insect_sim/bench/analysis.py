@@ -3,7 +3,7 @@
 ``bench_analysis``: wall time of trim (§3.1), derivatives (§2.6) and eigen-analysis with the
 approximate roots (Eq. 28, §3.4) for each of the five insects, and the total (target < 2 s on
 one core). Registered as ``insect-hover bench analysis``; also ``python3 -m
-insect_sim.bench.analysis [--repeat N] [--inflow none|uniform|uniform:K]``.
+insect_sim.bench.analysis [--repeat N] [--inflow none|uniform[:K]|local[:K[:N]]]``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=int, default=1,
                         help="run the whole set N times and report the fastest (default 1)")
     parser.add_argument("--inflow", default="none", metavar="MODEL",
-                        help="induced-velocity model of trim and derivatives: none (default), uniform, uniform:K")
+                        help="induced-velocity model of trim and derivatives: none (default), uniform[:K], local[:K[:N]]")
 
 
 def _once(name: str, inflow: InflowModel = NO_INFLOW) -> tuple[float, float, float]:

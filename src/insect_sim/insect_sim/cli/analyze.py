@@ -5,8 +5,9 @@ compared table by table with Sun, Wang & Xiong (2007) (Tables 2, 3, 4, 5, 7 and 
                          [--inflow MODEL[,MODEL...]] [--json | --markdown]
 
 ``--inflow``: the induced-velocity models (``insect_aero.inflow``): ``none`` (default; the plain
-quasi-steady model), ``uniform`` (actuator-disk momentum theory, Ellington's k = 1) or
-``uniform:K``; several, comma-separated, are analysed side by side (the first one fills the
+quasi-steady model), ``uniform`` (actuator-disk momentum theory, Ellington's k = 1), ``uniform:K``,
+``local`` (blade-element momentum theory per annulus x stroke sector, 16 sectors) or
+``local:K[:N]`` (N sectors); several, comma-separated, are analysed side by side (the first one fills the
 top-level JSON keys, each one its entry under ``inflow.models``).
 
 Human output: the paper-style tables, ours | paper | diff, the check of Tables 4/5/7 recomputed
@@ -43,8 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"a built-in insect ({', '.join(BUILTIN_INSECTS)}), 'all', or the path "
                              "of a YAML parameter file (default: hoverfly)")
     parser.add_argument("--inflow", default="none", metavar="MODEL[,MODEL...]",
-                        help="induced-velocity model(s): none (default), uniform, uniform:K (K = Ellington's "
-                             "induced-power factor); comma-separated models are compared side by side")
+                        help="induced-velocity model(s): none (default), uniform, uniform:K, local, local:K:N "
+                             "(K = Ellington's induced-power factor, N = stroke sectors of the local cells); "
+                             "comma-separated models are compared side by side")
     out = parser.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     out.add_argument("--markdown", action="store_true",
