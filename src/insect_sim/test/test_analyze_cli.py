@@ -81,9 +81,9 @@ def test_negative_mass_yaml_exits_2_naming_the_field(tmp_path):
 
 
 def test_trim_failure_is_reported_with_exit_1(tmp_path):
-    # 100 times the hoverfly's mass: C_G ~ 146, far beyond what the wings can lift.
+    # 5.5 times the hoverfly's mass (a plausible body density): beyond what its wings can lift.
     heavy = tmp_path / "heavy.yaml"
-    heavy.write_text(HOVERFLY_YAML.read_text().replace("mass_mg: 27.3", "mass_mg: 2730"))
+    heavy.write_text(HOVERFLY_YAML.read_text().replace("mass_mg: 27.3", "mass_mg: 150"))
     proc = _run("--insect", str(heavy), "--json")
     assert proc.returncode == 1, proc.stderr
     r = json.loads(proc.stdout)["insects"]["hoverfly"]
@@ -91,13 +91,16 @@ def test_trim_failure_is_reported_with_exit_1(tmp_path):
     assert "no hovering trim" in r["error"] and "modes" not in r
 
 
-def test_dispatcher_entry_if_present():
-    cli = SRC / "insect_sim" / "insect_sim" / "cli" / "main.py"
-    if "insect_sim.cli.analyze" not in cli.read_text():
-        pytest.skip("insect-hover dispatcher has no 'analyze' entry")
+def test_dispatcher_has_the_analyze_entry():
+    """`insect-hover analyze` dispatches to insect_sim.cli.analyze: a missing entry fails."""
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "analyze", "--insect", "nosuch"], env=ENV,
                           capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2 and "nosuch" in proc.stderr
+    assert proc.returncode == 2 and "nosuch" in proc.stderr, proc.stderr
+    assert "invalid choice" not in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "analyze", "--insect", "hoverfly", "--json"],
+                          env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert set(json.loads(proc.stdout)["insects"]) == {"hoverfly"}
 
 
 def test_inflow_models_side_by_side_in_json():

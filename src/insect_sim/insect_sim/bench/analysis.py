@@ -24,8 +24,19 @@ from insect_stability.trim import TrimError, solve_trim
 TARGET_TOTAL_S = 2.0
 
 
+def _at_least_one(text: str) -> int:
+    """argparse type: an integer >= 1 (this pure library does not import the CLI's helpers)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--repeat", type=int, default=1,
+    parser.add_argument("--repeat", type=_at_least_one, default=1,
                         help="run the whole set N times and report the fastest (default 1)")
     parser.add_argument("--inflow", default="none", metavar="MODEL",
                         help="induced-velocity model of trim and derivatives: none (default), uniform[:K], local[:K[:N]]")
@@ -50,7 +61,7 @@ def bench_analysis(args: argparse.Namespace | None = None) -> int:
     try:
         inflow = inflow_from_spec(getattr(args, "inflow", "none") or "none")
     except ValueError as error:
-        print(f"bench analysis: error: {error}", file=sys.stderr)
+        print(f"bench analysis: error: --inflow: {error}", file=sys.stderr)
         return 2
     best: dict[str, tuple[float, float, float]] = {}
     for _ in range(repeat):

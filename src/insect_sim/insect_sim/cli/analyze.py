@@ -407,8 +407,11 @@ def _inflow_models(text: str):
     """The --inflow list, or raise ValueError naming the bad entry."""
     specs = [x for x in text.split(",") if x.strip()]
     if not specs:
-        raise ValueError("--inflow: give at least one model (none, uniform, uniform:K)")
-    models = [inflow_from_spec(x) for x in specs]
+        raise ValueError("--inflow: give at least one model (none, uniform[:K], local[:K[:N]])")
+    try:
+        models = [inflow_from_spec(x) for x in specs]
+    except ValueError as error:
+        raise ValueError(f"--inflow: {error}") from None
     labels = [m.label for m in models]
     if len(set(labels)) != len(labels):
         raise ValueError(f"--inflow: a model is listed twice ({text})")

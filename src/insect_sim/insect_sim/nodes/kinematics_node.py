@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
 
@@ -40,12 +41,22 @@ class KinematicsNode(Node):
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions to wait for before the first publish", read_only=True)).value
+        # the run's last step: no message is published past it, so how many lead messages a
+        # recording catches does not depend on when the graph is stopped
+        self._max_steps = self.declare_parameter(
+            "max_steps", 0, ParameterDescriptor(
+                description="last step published (the dynamics node's max_steps; 0: no end)",
+                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)], read_only=True)).value
+        # by name, not only by count: another subscriber on the domain must not stand in for ours
+        self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
         self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
 
     def _publish_until(self, last_step: int) -> None:
+        if self._max_steps:
+            last_step = min(last_step, self._max_steps)
         while self._next_step <= last_step:
             if self._next_step not in self._batch:
                 self._prepare_batch(self._next_step)
@@ -76,6 +87,9 @@ class KinematicsNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
             self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
+        if self._next_step == 0:
+            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
         self._publish_until(step + self._lead)

@@ -10,11 +10,13 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   channel metadata.
 - ``log_time`` (and ``publish_time``) is simulated time in integer ns: the header stamp of a
   message that starts with a ``std_msgs/Header`` (read from the CDR bytes; ``/clock``: its
-  value), else (no header, or a zero stamp) the latest ``/clock`` received, 0 before the first.
+  value, zero included: step 0 is stamped 0), else (no header) the latest ``/clock`` received,
+  0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
-- SIGINT/SIGTERM: stop discovering, take what is still queued, finalise the file (summary and
-  indexes), print a summary, exit 0. After SIGKILL the completed chunks are in the file (flushed
+- SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.25 s: a graph that is
+  still running never goes quiet), finalise the file (summary and indexes), print a summary,
+  exit 0. Started by the launcher, it gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG). After SIGKILL the completed chunks are in the file (flushed
   after each chunk); see docs/recording.md, "Recovery".
 
 It prints ``recorder: recording FILE`` once it is ready, and ``recorder: subscribed TOPIC
@@ -29,6 +31,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from insect_sim.cli.arguments import int_range, positive_float
 from insect_sim.graph.contract import TOPIC_CLOCK
 from insect_sim.graph.process import NodeSession, StopFlag
 from insect_sim.recording import bag_io, schemas
@@ -42,7 +45,7 @@ DEFAULT_DISCOVERY_PERIOD_S = 0.1
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('output', metavar='FILE.mcap', help='the MCAP file to write')
-    parser.add_argument('--overwrite', action='store_true',
+    parser.add_argument('--force', '--overwrite', dest='overwrite', action='store_true',
                         help='replace FILE.mcap if it exists (default: refuse)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', default=None,
                         help='record only these topics (default: every topic, also those '
@@ -50,13 +53,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--exclude', nargs='+', metavar='TOPIC', default=[],
                         help=f'topics not to record (always left out: '
                              f'{", ".join(DEFAULT_EXCLUDE)}, unless given in --topics)')
-    parser.add_argument('--chunk-size', type=int, default=bag_io.DEFAULT_CHUNK_SIZE,
+    parser.add_argument('--chunk-size', type=int_range(1024), default=bag_io.DEFAULT_CHUNK_SIZE,
                         metavar='BYTES',
                         help='uncompressed chunk size; a crash loses at most one chunk '
                              '(default: %(default)s)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default=None,
                         help='chunk compression (default: zstd if available, else lz4)')
-    parser.add_argument('--discovery-period', type=float, default=DEFAULT_DISCOVERY_PERIOD_S,
+    parser.add_argument('--discovery-period', type=positive_float, default=DEFAULT_DISCOVERY_PERIOD_S,
                         metavar='SECONDS',
                         help='how often to look for new topics (default: %(default)s)')
     parser.add_argument('--quiet', action='store_true', help='print only errors and the summary')
@@ -192,8 +195,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
 
             def on_message(data: bytes) -> None:
                 stamp = cdr_stamp_ns(data) if entry.stamp_at_start else None
-                if not stamp:  # no header, or a header left at 0: the latest /clock
-                    stamp = self.clock_ns or 0
+                if stamp is None:  # no header: the latest /clock (a zero stamp is step 0's
+                    stamp = self.clock_ns or 0   # time; which /clock came first is a race)
                 write(name, data, stamp, stamp)
                 entry.count += 1
                 self.last_message_monotonic = time.monotonic()
@@ -214,7 +217,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
 def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=(),
            chunk_size: int = bag_io.DEFAULT_CHUNK_SIZE, compression: str | None = None,
            discovery_period_s: float = DEFAULT_DISCOVERY_PERIOD_S, quiet: bool = False,
-           ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25) -> int:
+           ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
+           max_drain_s: float = 0.25) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
     event); returns the exit code.
 
@@ -233,11 +237,11 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         writer = bag_io.BagWriter(output, overwrite=overwrite, chunk_size=chunk_size,
                                   compression=codec)
     except FileExistsError:
-        print(f'recorder: error: {output}: file exists (use --overwrite to replace it)',
+        print(f'recorder: error: {output}: exists (use --force to replace it)',
               file=sys.stderr)
         return 2
     except (OSError, bag_io.BagError) as error:
-        print(f'recorder: error: {output}: cannot create: {error}', file=sys.stderr)
+        print(f'recorder: error: {output}: cannot create: {error.strerror or error}', file=sys.stderr)
         return 2
 
     from rclpy.executors import ExternalShutdownException
@@ -253,10 +257,12 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
             f'chunks of {chunk_size} bytes)')
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
             executor.spin_once(timeout_sec=0.05)
-        # Take what the subscriptions still hold: spin until nothing came for a while.
+        # Take what the subscriptions still hold: spin until nothing came for drain_s, but no
+        # longer than max_drain_s in all (a graph that goes on publishing never goes quiet).
         node.timer.cancel()
-        node.last_message_monotonic = time.monotonic()
-        while context.ok() and time.monotonic() - node.last_message_monotonic < drain_s:
+        node.last_message_monotonic = drain_started = time.monotonic()
+        while (context.ok() and time.monotonic() - node.last_message_monotonic < drain_s
+               and time.monotonic() - drain_started < max_drain_s):
             executor.spin_once(timeout_sec=0.02)
     except ExternalShutdownException:
         pass
@@ -273,12 +279,6 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    if args.chunk_size < 1024:
-        print('recorder: error: --chunk-size must be at least 1024 bytes', file=sys.stderr)
-        return 2
-    if not args.discovery_period > 0:
-        print('recorder: error: --discovery-period must be positive', file=sys.stderr)
-        return 2
     return record(args.output, overwrite=args.overwrite, only_topics=args.topics,
                   exclude=args.exclude, chunk_size=args.chunk_size,
                   compression=args.compression, discovery_period_s=args.discovery_period,

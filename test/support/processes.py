@@ -1,7 +1,8 @@
-"""Process helpers for the recorder/player tests and benchmarks (no rclpy here).
+"""Process helpers of the tests (no rclpy here).
 
-- :func:`ros_env`: an environment for ROS child processes in one domain, localhost discovery,
-  Fast DDS, the venv on ``AMENT_PREFIX_PATH``.
+- :func:`ros_env`: an environment for ROS child processes in one domain (one allocated by
+  :mod:`support.ros_domains`, through the ``ros_env`` fixture of the root conftest.py),
+  localhost discovery, Fast DDS, the venv on ``AMENT_PREFIX_PATH``.
 - :class:`Child`: a Python child process whose output is read in the background; wait for a
   line with a deadline, signal it and wait for its exit code with a deadline, stop it by PID.
 """
@@ -17,7 +18,10 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[4]
+REPO = Path(__file__).resolve().parents[2]
+#: the deadline of every wait for a child (a line, an exit): a guard against a hang, never a
+#: requirement on the machine's speed
+HANG_GUARD_S = 600.0
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
@@ -77,7 +81,7 @@ class Child:
         self._drain()
         return '\n'.join(self.lines)
 
-    def wait_for_line(self, pattern: str, timeout_s: float = 15.0) -> re.Match:
+    def wait_for_line(self, pattern: str, timeout_s: float = HANG_GUARD_S) -> re.Match:
         regex = re.compile(pattern)
         self._drain()
         for line in self.lines:
@@ -104,7 +108,7 @@ class Child:
         if self.popen.poll() is None:
             os.kill(self.popen.pid, signum)
 
-    def wait(self, timeout_s: float = 15.0) -> int:
+    def wait(self, timeout_s: float = HANG_GUARD_S) -> int:
         try:
             code = self.popen.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
