@@ -262,6 +262,15 @@ for case_id, spec, reason in (
         ('sectors-huge', 'local:1:100000', r'n_sectors must be an integer in \[2, 256\]')):
     add(f'analyze-inflow-{case_id}', ('analyze', '--insect', 'hoverfly', '--inflow', spec), rf'--inflow: .*{reason}')
 add('bench-analysis-inflow', ('bench', 'analysis', '--inflow', 'local:1:1'), r'--inflow: .*n_sectors')
+# --aero (insect_sim.dynamics.paper_loads): the paper's derivatives exist for the four paper insects only
+add('identify-aero-not-paper-insect', ('identify', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('identify-aero-unknown', ('identify', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+add('simulate-aero-not-paper-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('simulate-aero-yaml-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', str(HOVERFLY)),
+    r"--aero paper_derivatives: the paper has no Table 3 for '.*hoverfly\.yaml'")
+add('simulate-aero-unknown', ('simulate', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
 
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')

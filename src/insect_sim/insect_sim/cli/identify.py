@@ -1,6 +1,11 @@
 """`insect-hover identify`: identification of A from disturbance responses of the wingbeat-
 resolved dynamics, for each insect, by the stroboscopic map and by equation error on cycle-
-averaged states, against A from the derivatives (the direct test of the rigid-body assumption)."""
+averaged states, against A from the derivatives (the direct test of the rigid-body assumption).
+
+``--aero paper_derivatives`` (the four paper insects): the loads are the blade-element loads on
+the blade-element periodic orbit plus the paper's Table 3 derivatives times the deviation from
+it (``insect_sim.dynamics.paper_loads``); the reference A is the paper's (Table 3, Eq. 28), and
+the report adds the printed Table 4 and the gap of the identified eigenvalues from it."""
 from __future__ import annotations
 
 import argparse
@@ -9,7 +14,7 @@ import sys
 
 import numpy as np
 
-from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
+from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParameterError, load_insect
 
 from .arguments import STEPS_PER_WINGBEAT, positive_float
 
@@ -21,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheme", choices=("coupled", "rk4"), default="coupled")
     parser.add_argument("--wingbeats", type=positive_float, default=None,
                         help="length of each response (default: chosen per insect, 10-60)")
+    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
+                        help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
+                             "the paper's Table 3 derivatives times the deviation; paper insects only, default "
+                             "the four of them)")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
 
 
@@ -54,13 +63,43 @@ def insect_report(test) -> dict:
         "floquet_multipliers": _ev(test.orbit.floquet_multipliers),
         "relative_difference_to_derivatives": [float(v) for v in fj["relative_difference"]]}
     out["max_relative_difference"] = {k: float(v["max_relative_difference"]) for k, v in cmp.items()}
+    out["aero"] = test.aero
+    if test.aero == "paper_derivatives":
+        out["paper_table4"] = _table4_gaps(test.insect, cmp)
     out["largest_eigenvalue_over_2pi_n"] = float(np.max(np.abs(ev_der * to_n)) / (2 * np.pi))
+    return out
+
+
+def _table4_gaps(name: str, cmp: dict) -> dict:
+    """The printed Table 4 (U/c) and the relative gap of each method's eigenvalues from it,
+    (ours - paper) / |paper| for mode 1's real and imaginary parts and modes 2 and 3."""
+    from insect_stability.paper import paper_values
+    t4 = paper_values(name)["table4"]
+    printed = {"mode1_real": t4["mode1_real_Uc"], "mode1_imag": t4["mode1_imag_Uc"], "mode2": t4["mode2_Uc"],
+               "mode3": t4["mode3_Uc"]}
+    out = {"printed_Uc": printed, "methods": {}}
+    for method, c in cmp.items():
+        ev = np.asarray(c["eigenvalues_nd"])
+        osc = ev[np.argmax(np.abs(np.imag(ev)))]
+        real = np.sort(np.real(ev[np.abs(np.imag(ev)) < 1e-12]))
+        ours = {"mode1_real": float(np.real(osc)), "mode1_imag": float(abs(np.imag(osc))),
+                "mode2": float(real[0]) if real.size else float("nan"),
+                "mode3": float(real[-1]) if real.size else float("nan")}
+        out["methods"][method] = {"eigenvalues_Uc": ours,
+                                  "relative_gap": {k: (ours[k] - printed[k]) / abs(printed[k]) for k in printed}}
     return out
 
 
 def run(args: argparse.Namespace) -> int:
     from insect_sim.dynamics.rigid_body_check import rigid_body_test
-    names = args.insect or list(BUILTIN_INSECTS)
+    aero = getattr(args, "aero", "blade_element")
+    names = args.insect or list(PAPER_INSECTS if aero == "paper_derivatives" else BUILTIN_INSECTS)
+    if aero == "paper_derivatives":
+        for name in names:
+            if name not in PAPER_INSECTS:
+                print(f"insect-hover identify: error: --aero paper_derivatives: the paper has no Table 3 for "
+                      f"{name!r} (paper insects: {', '.join(PAPER_INSECTS)})", file=sys.stderr)
+                return 2
     from insect_stability.trim import TrimError, solve_trim
     insects = [load_insect(name) for name in names]   # every file and trim checked before any run
     for name, insect in zip(names, insects):
@@ -72,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
         try:
             print(f"identify: {insect.name} ...", file=sys.stderr)
             test = rigid_body_test(insect, args.steps_per_wingbeat, args.scheme, wingbeats=args.wingbeats,
-                                   progress=lambda message: print(message, file=sys.stderr))
+                                   progress=lambda message: print(message, file=sys.stderr), aero=aero,
+                                   paper_name=name if aero == "paper_derivatives" else None)
         except (InsectParameterError, ValueError, RuntimeError) as error:
             print(f"insect-hover identify: error: {name}: {error}", file=sys.stderr)
             return 2
@@ -82,10 +122,14 @@ def run(args: argparse.Namespace) -> int:
         print()
         return 0
     for r in reports:
-        print(f"{r['insect']} (n = {r['wingbeat_frequency_hz']:g} Hz): eigenvalues in units of n")
+        print(f"{r['insect']} (n = {r['wingbeat_frequency_hz']:g} Hz, aero {r['aero']}): eigenvalues in units of n")
         print(f"  {'derivatives':<18}" + "  ".join(f"{complex(*v):.4f}" for v in r["derivatives"]["eigenvalues_n"]))
         for m, d in r["methods"].items():
             fit = f"  (R2 min {min(d['fit_r2']):.4f})" if "fit_r2" in d else ""
             print(f"  {m:<18}" + "  ".join(f"{complex(*v):.4f}" for v in d["eigenvalues_n"])
                   + f"   max rel diff {max(d['relative_difference_to_derivatives']):.3f}{fit}")
+        if "paper_table4" in r:
+            print("  relative gap to the printed Table 4 (mode 1 re, im, mode 2, mode 3):")
+            for m, d in r["paper_table4"]["methods"].items():
+                print(f"  {m:<18}" + ", ".join(f"{v:+.1%}" for v in d["relative_gap"].values()))
     return 0

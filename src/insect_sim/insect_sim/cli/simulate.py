@@ -1,5 +1,9 @@
 """`insect-hover simulate`: wingbeat-resolved body + wing simulation from the periodic orbit with
-a disturbance, compared with the linear model; CSV trajectory and a JSON/human summary."""
+a disturbance, compared with the linear model; CSV trajectory and a JSON/human summary.
+
+``--aero paper_derivatives`` (built-in paper insects): blade-element loads on the blade-element
+periodic orbit plus the paper's Table 3 derivatives times the deviation from it
+(``insect_sim.dynamics.paper_loads``); the linear model compared with is then the paper's."""
 from __future__ import annotations
 
 import argparse
@@ -9,7 +13,7 @@ import sys
 
 import numpy as np
 
-from insect_aero.insects import InsectParameterError, load_insect
+from insect_aero.insects import PAPER_INSECTS, InsectParameterError, load_insect
 
 from .arguments import STEPS_PER_WINGBEAT, check_output_file, positive_float
 
@@ -30,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="coupled scheme: kinematics sample time of the held loads (default midpoint)")
     parser.add_argument("--out", help="write the trajectory as CSV here (checked before the run)")
     parser.add_argument("--force", action="store_true", help="replace an existing --out file")
+    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
+                        help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
+                             "the paper's Table 3 derivatives times the deviation; built-in paper insects only)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
@@ -40,7 +47,13 @@ def run(args: argparse.Namespace) -> int:
     from insect_sim.dynamics.orbit import find_periodic_orbit, scheme_strategy
     from insect_sim.dynamics.stepper import simulate, simulate_adaptive
     from insect_sim.dynamics.trajectory import compare_with_linear, to_nd
-    from insect_sim.dynamics.rigid_body_check import derivative_matrix
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix, paper_system_matrix
+    from insect_sim.dynamics.paper_loads import with_paper_derivatives
+    paper = getattr(args, "aero", "blade_element") == "paper_derivatives"
+    if paper and args.insect not in PAPER_INSECTS:
+        print(f"insect-hover simulate: error: --aero paper_derivatives: the paper has no Table 3 for "
+              f"{args.insect!r} (paper insects: {', '.join(PAPER_INSECTS)})", file=sys.stderr)
+        return 2
 
     if args.out:
         check_output_file(args.out, "--out", force=args.force)
@@ -53,6 +66,10 @@ def run(args: argparse.Namespace) -> int:
         system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
         orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
                                     load_mode=args.load_mode)
+        if paper:
+            system = with_paper_derivatives(system, orbit, args.insect)
+            orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
+                                        load_mode=args.load_mode)
         y0 = apply_disturbance(system, orbit.state0, 0.0, **dist)
         print(f"{insect.name}: trim and periodic orbit found", file=sys.stderr)
     except (InsectParameterError, DisturbanceError, ValueError) as error:
@@ -71,10 +88,10 @@ def run(args: argparse.Namespace) -> int:
         res = simulate(system, y0, wingbeats=args.wingbeats, strategy=scheme_strategy(args.scheme, args.load_mode),
                        reference_nd=ref, progress=progress)
     sc = system.scales
-    a_der, _ = derivative_matrix(insect, trim)
+    a_der = paper_system_matrix(args.insect, sc) if paper else derivative_matrix(insect, trim)[0]
     x0 = to_nd(y0, sc) - orbit.samples_nd[0]
     summary = {
-        "insect": insect.name, "scheme": res.scheme, "status": res.status, "message": res.message,
+        "insect": insect.name, "aero": getattr(args, "aero", "blade_element"), "scheme": res.scheme, "status": res.status, "message": res.message,
         "steps_per_wingbeat": system.steps_per_wingbeat, "steps_completed": res.steps_completed,
         "first_nonlinear_step": res.first_nonlinear_step, "disturbance": dist,
         "initial_deviation_nd": x0.tolist(),

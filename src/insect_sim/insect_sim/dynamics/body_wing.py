@@ -171,6 +171,8 @@ class BodyWingSystem:
     table_terms: PhaseTerms          # at the 2N half-step phases
     table_angles: WingAngles
     table_frames: WingFrames
+    #: the ``paper_derivatives`` aero model (dynamics/paper_loads.py); None: the blade-element loads
+    deviation_loads: object | None = None
 
     @property
     def period_s(self) -> float:

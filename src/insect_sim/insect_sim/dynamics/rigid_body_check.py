@@ -21,6 +21,7 @@ from insect_stability.trim import solve_trim
 from insect_sim.dynamics.disturbances import apply_disturbance
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
 from insect_sim.dynamics.orbit import PeriodicOrbit, find_periodic_orbit, scheme_strategy
+from insect_sim.dynamics.paper_loads import AERO_MODELS, with_paper_derivatives
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, Progress, simulate
 
 #: initial disturbances of the identification runs (non-dimensional; well inside the linear range)
@@ -62,6 +63,8 @@ class RigidBodyTest:
     eig_floquet_nd: np.ndarray  # from the shooting Jacobian (exact linearisation, no fit)
     scales: object
     statuses: list
+    #: "blade_element", or "paper_derivatives" (then A and the reference eigenvalues are the paper's Table 3 ones)
+    aero: str = "blade_element"
 
     def comparison(self) -> dict:
         sc = self.scales
@@ -78,16 +81,27 @@ class RigidBodyTest:
 def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: str = "coupled",
                     load_mode: str = DEFAULT_LOAD_STRATEGY, wingbeats: float | None = None,
                     amplitude_nd: float = ID_AMPLITUDE_ND,
-                    progress: Callable[[str], None] | None = None) -> RigidBodyTest:
+                    progress: Callable[[str], None] | None = None, aero: str = "blade_element",
+                    paper_name: str | None = None) -> RigidBodyTest:
     """The direct test for one insect; ``progress(message)``, if given, is told each stage and
-    every 20th wingbeat of the response runs."""
+    every 20th wingbeat of the response runs. ``aero="paper_derivatives"``: the loads of
+    ``paper_loads`` with the paper's Table 3 for ``paper_name`` (default: the insect's name),
+    and A from Table 3 as the reference."""
+    if aero not in AERO_MODELS:
+        raise ValueError(f"unknown aero model {aero!r} (choose {', '.join(AERO_MODELS)})")
     say = progress if progress is not None else (lambda message: None)
     trim = solve_trim(insect).require()
     system = make_system(insect, trim.kinematics, steps_per_wingbeat)
     sc = system.scales
-    a_der, _ = derivative_matrix(insect, trim)
+    if aero == "paper_derivatives":
+        a_der = paper_system_matrix(paper_name or insect.name, sc)
+        say(f"{insect.name}: shooting for the blade-element orbit (the periodic part of the loads)")
+        system = with_paper_derivatives(system, find_periodic_orbit(system, scheme=scheme, load_mode=load_mode),
+                                        paper_name or insect.name)
+    else:
+        a_der, _ = derivative_matrix(insect, trim)
     ev_der = np.linalg.eigvals(a_der)
-    say(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit")
+    say(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit ({aero})")
     orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
     ev_f = np.linalg.eigvals(orbit.a_floquet_nd)
     if wingbeats is None:
@@ -114,4 +128,11 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
     eqerr = identify_equation_error(dev, n, sc.wingbeat_period_nd)
     return RigidBodyTest(insect.name, insect.wingbeat_frequency_hz, wingbeats, orbit, a_der, ev_der,
                          {"stroboscopic": strobe, "equation-error": eqerr}, ev_f, sc,
-                         [r.status for r in runs])
+                         [r.status for r in runs], aero)
+
+
+def paper_system_matrix(paper_name: str, scales) -> np.ndarray:
+    """A of Eq. 28 from the paper's Table 3 (the same construction as :func:`derivative_matrix`)."""
+    from insect_stability import linear_model
+    from insect_stability.paper import paper_derivatives
+    return np.asarray(linear_model.system_matrix(paper_derivatives(paper_name), scales), float)

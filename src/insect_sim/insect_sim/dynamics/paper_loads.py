@@ -1,0 +1,82 @@
+"""The ``paper_derivatives`` aero model: the wingbeat-periodic blade-element loads along the
+periodic orbit of the blade-element model, plus the paper's Table 3 derivatives (Sun, Wang &
+Xiong 2007, dimensional, about the body centre of mass) times the deviation from that orbit:
+
+    F(t, x) = F_BE(t, x_o(t)) + D (x - x_o(t)),   x = (u, w, q),   D = [[X_u X_w X_q], [Z_. ], [M_. ]]
+
+so the aerodynamic Jacobian is the constant D and the cycle-averaged aerodynamics are the
+paper's linear model exactly; what the wingbeat-resolved dynamics add (the wing's inertia, the
+periodic forcing and the orbit's oscillation) is the paper's rigid-body approximation (§3.3),
+measured by identifying A from the responses (``rigid_body_check``) and comparing its
+eigenvalues with those of A from Table 3 (which reproduce Table 4).
+
+x_o(t) is the trigonometric interpolant of the orbit's step samples (exact at the step times;
+the RK4 stage times in between): at x = x_o(t) the loads are the blade-element ones, so x_o is
+(up to that interpolation) also an orbit of this model; the identification uses this model's own
+orbit, found by shooting as for the blade-element model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from insect_aero.insects import PAPER_INSECTS
+from insect_aero.nondim import ReferenceScales
+
+AERO_MODELS = ("blade_element", "paper_derivatives")
+
+
+@dataclass(frozen=True)
+class DeviationLoads:
+    """Periodic reference state x_o(t) of one wingbeat and the constant derivative matrix D."""
+
+    derivatives_si: np.ndarray     # (3, 3): rows X (N), Z (N), M (N m); columns u, w (m/s), q (rad/s)
+    period_s: float
+    coefficients: np.ndarray       # (3, N//2 + 1) complex: rfft of (u, w, q) over the N step samples / N
+    n_samples: int
+
+    def reference(self, t_s: float) -> tuple[float, float, float]:
+        """x_o(t): the trigonometric interpolant (real, exact at the N step samples)."""
+        n = self.n_samples
+        k = np.arange(self.coefficients.shape[1])
+        weight = np.full(k.shape, 2.0)
+        weight[0] = 1.0
+        if n % 2 == 0:
+            weight[-1] = 1.0        # the Nyquist term: cos at the samples, counted once
+        phase = np.exp(2j * np.pi * k * (t_s / self.period_s))
+        if n % 2 == 0:
+            phase[-1] = np.cos(2 * np.pi * k[-1] * (t_s / self.period_s))
+        x = np.real(self.coefficients * phase) @ weight
+        return float(x[0]), float(x[1]), float(x[2])
+
+
+def paper_derivative_matrix_si(insect_name: str, scales: ReferenceScales) -> np.ndarray:
+    """D from the paper's Table 3 (non-dimensional: X+ = X / (1/2 rho U^2 S_t), u+ = u / U,
+    q+ = q c / U, M+ = M / (1/2 rho U^2 S_t c)) in SI units."""
+    from insect_stability.paper import paper_derivatives
+    if insect_name not in PAPER_INSECTS:
+        raise ValueError(f"the paper has no Table 3 derivatives for {insect_name!r} "
+                         f"(paper insects: {', '.join(PAPER_INSECTS)})")
+    d = paper_derivatives(insect_name)
+    per_u, per_q = 1.0 / scales.velocity_m_s, scales.time_s
+    rows = ((d.Xu, d.Xw, d.Xq, scales.force_n), (d.Zu, d.Zw, d.Zq, scales.force_n),
+            (d.Mu, d.Mw, d.Mq, scales.moment_nm))
+    return np.array([[du * f * per_u, dw * f * per_u, dq * f * per_q] for du, dw, dq, f in rows])
+
+
+def deviation_loads(derivatives_si: np.ndarray, orbit_samples_si: np.ndarray, period_s: float) -> DeviationLoads:
+    """From the orbit's step samples (N + 1, 6) over one wingbeat (the last = the first)."""
+    x = np.asarray(orbit_samples_si, dtype=float)[:-1, :3]
+    n = x.shape[0]
+    return DeviationLoads(np.array(derivatives_si, dtype=float), float(period_s),
+                          np.fft.rfft(x, axis=0).T / n, n)
+
+
+def with_paper_derivatives(system, orbit, insect_name: str):
+    """The body + wing system with the ``paper_derivatives`` loads about ``orbit`` (a periodic
+    orbit of the blade-element ``system``)."""
+    d = paper_derivative_matrix_si(insect_name, system.scales)
+    return dataclasses.replace(system, deviation_loads=deviation_loads(d, orbit.samples, system.period_s))
