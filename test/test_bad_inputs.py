@@ -271,6 +271,13 @@ add('simulate-aero-not-paper-insect', ('simulate', '--aero', 'paper_derivatives'
 add('simulate-aero-yaml-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', str(HOVERFLY)),
     r"--aero paper_derivatives: the paper has no Table 3 for '.*hoverfly\.yaml'")
 add('simulate-aero-unknown', ('simulate', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+# --inflow of the wingbeat-resolved commands: none or uniform[:K]
+for cmd in ('simulate', 'identify'):
+    add(f'{cmd}-inflow-local', (cmd, '--inflow', 'local'), r"--inflow: .*takes none or uniform")
+    add(f'{cmd}-inflow-unknown', (cmd, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'")
+    add(f'{cmd}-inflow-k', (cmd, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor')
+    add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
+                                     'hoverfly'), r"--inflow: .*paper's derivatives as they are")
 
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')

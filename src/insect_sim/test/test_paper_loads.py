@@ -72,3 +72,34 @@ def test_identified_eigenvalues_are_near_the_papers_for_the_hoverfly():
     for method, c in test.comparison().items():
         assert c["max_relative_difference"] < 0.03, method
     assert test.aero == "paper_derivatives" and math.isfinite(test.orbit.residual_nd)
+
+
+def test_uniform_inflow_shift_is_the_trim_downwash_plus_the_momentum_tangents():
+    from insect_aero.inflow import InflowModel
+    from insect_stability.derivatives import compute_derivatives
+    from insect_sim.dynamics.paper_loads import with_uniform_inflow
+    trim = solve_trim(HOVERFLY, inflow=InflowModel("uniform")).require()
+    plain = make_system(HOVERFLY, trim.kinematics, 32)
+    result = compute_derivatives(HOVERFLY, trim)
+    shifted = with_uniform_inflow(plain, trim, result)
+    v = trim.induced_velocity_m_s
+    t = 3 * plain.dt_s
+    # at rest the strips see the body moving at v n_up (beta = 0: straight up, w = -v)
+    at_rest = pair_loads(shifted, t, np.zeros(6))
+    assert np.allclose(at_rest, pair_loads(plain, t, np.array([0.0, -v, 0, 0, 0, 0])), rtol=1e-14, atol=0)
+    # a sink rate w raises the downwash by dv/dw w (the analysis's slope, about 0.6: Eq. I2)
+    sw = result.induced_velocity_slopes[1]
+    assert 0.5 < sw < 0.7
+    w = 0.05
+    moving = pair_loads(shifted, t, np.array([0.0, w, 0, 0, 0, 0]))
+    assert np.allclose(moving, pair_loads(plain, t, np.array([0.0, w - v - sw * w, 0, 0, 0, 0])), rtol=1e-12, atol=0)
+
+
+def test_identified_eigenvalues_with_the_uniform_inflow_match_the_analysis():
+    """identify --inflow uniform: the wingbeat-resolved model with the quasi-steady uniform
+    inflow against A from the inflow derivatives (measured: 1.2 % for the hoverfly)."""
+    from insect_aero.inflow import InflowModel
+    test = rigid_body_test(HOVERFLY, 32, "rk4", inflow=InflowModel("uniform"))
+    assert test.inflow_label == "uniform"
+    for method, c in test.comparison().items():
+        assert c["max_relative_difference"] < 0.04, method

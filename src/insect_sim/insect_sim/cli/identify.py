@@ -26,11 +26,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheme", choices=("coupled", "rk4"), default="coupled")
     parser.add_argument("--wingbeats", type=positive_float, default=None,
                         help="length of each response (default: chosen per insect, 10-60)")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help="induced velocity of trim, derivatives and the simulated loads: none (default) or "
+                             "uniform[:K] (quasi-steady in the body state; local is not available here)")
     parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
                         help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
                              "the paper's Table 3 derivatives times the deviation; paper insects only, default "
                              "the four of them)")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
+
+
+def simulation_inflow(spec: str, aero: str):
+    """The --inflow of the wingbeat-resolved commands: none or uniform[:K] (ValueError otherwise)."""
+    from insect_aero.inflow import inflow_from_spec
+    model = inflow_from_spec(spec)
+    if model.name == "local":
+        raise ValueError(f"inflow {spec!r}: the wingbeat-resolved simulation takes none or uniform[:K]")
+    if model.active and aero == "paper_derivatives":
+        raise ValueError(f"inflow {spec!r}: paper_derivatives takes the paper's derivatives as they are")
+    return model
 
 
 def _ev(ev) -> list:
@@ -64,6 +78,7 @@ def insect_report(test) -> dict:
         "relative_difference_to_derivatives": [float(v) for v in fj["relative_difference"]]}
     out["max_relative_difference"] = {k: float(v["max_relative_difference"]) for k, v in cmp.items()}
     out["aero"] = test.aero
+    out["inflow"] = test.inflow_label
     if test.aero == "paper_derivatives":
         out["paper_table4"] = _table4_gaps(test.insect, cmp)
     out["largest_eigenvalue_over_2pi_n"] = float(np.max(np.abs(ev_der * to_n)) / (2 * np.pi))
@@ -93,6 +108,11 @@ def _table4_gaps(name: str, cmp: dict) -> dict:
 def run(args: argparse.Namespace) -> int:
     from insect_sim.dynamics.rigid_body_check import rigid_body_test
     aero = getattr(args, "aero", "blade_element")
+    try:
+        inflow = simulation_inflow(getattr(args, "inflow", "none"), aero)
+    except ValueError as error:
+        print(f"insect-hover identify: error: --inflow: {error}", file=sys.stderr)
+        return 2
     names = args.insect or list(PAPER_INSECTS if aero == "paper_derivatives" else BUILTIN_INSECTS)
     if aero == "paper_derivatives":
         for name in names:
@@ -112,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"identify: {insect.name} ...", file=sys.stderr)
             test = rigid_body_test(insect, args.steps_per_wingbeat, args.scheme, wingbeats=args.wingbeats,
                                    progress=lambda message: print(message, file=sys.stderr), aero=aero,
-                                   paper_name=name if aero == "paper_derivatives" else None)
+                                   paper_name=name if aero == "paper_derivatives" else None, inflow=inflow)
         except (InsectParameterError, ValueError, RuntimeError) as error:
             print(f"insect-hover identify: error: {name}: {error}", file=sys.stderr)
             return 2

@@ -34,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="coupled scheme: kinematics sample time of the held loads (default midpoint)")
     parser.add_argument("--out", help="write the trajectory as CSV here (checked before the run)")
     parser.add_argument("--force", action="store_true", help="replace an existing --out file")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help="induced velocity of trim, derivatives and the simulated loads: none (default) or "
+                             "uniform[:K] (quasi-steady in the body state; local is not available here)")
     parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
                         help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
                              "the paper's Table 3 derivatives times the deviation; built-in paper insects only)")
@@ -49,7 +52,15 @@ def run(args: argparse.Namespace) -> int:
     from insect_sim.dynamics.trajectory import compare_with_linear, to_nd
     from insect_sim.dynamics.rigid_body_check import derivative_matrix, paper_system_matrix
     from insect_sim.dynamics.paper_loads import with_paper_derivatives
+    from insect_sim.dynamics.paper_loads import with_uniform_inflow
+    from insect_stability.derivatives import compute_derivatives
+    from .identify import simulation_inflow
     paper = getattr(args, "aero", "blade_element") == "paper_derivatives"
+    try:
+        inflow = simulation_inflow(getattr(args, "inflow", "none"), getattr(args, "aero", "blade_element"))
+    except ValueError as error:
+        print(f"insect-hover simulate: error: --inflow: {error}", file=sys.stderr)
+        return 2
     if paper and args.insect not in PAPER_INSECTS:
         print(f"insect-hover simulate: error: --aero paper_derivatives: the paper has no Table 3 for "
               f"{args.insect!r} (paper insects: {', '.join(PAPER_INSECTS)})", file=sys.stderr)
@@ -60,10 +71,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         insect = load_insect(args.insect)
         dist = parse_disturbance(args.disturb)
-        trim = solve_trim(insect)
+        trim = solve_trim(insect, inflow=inflow)
         if not trim.success:
             raise ValueError(f"{args.insect}: {trim.message}")
         system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
+        if inflow.active:
+            system = with_uniform_inflow(system, trim, compute_derivatives(insect, trim))
         orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
                                     load_mode=args.load_mode)
         if paper:
@@ -91,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     a_der = paper_system_matrix(args.insect, sc) if paper else derivative_matrix(insect, trim)[0]
     x0 = to_nd(y0, sc) - orbit.samples_nd[0]
     summary = {
-        "insect": insect.name, "aero": getattr(args, "aero", "blade_element"), "scheme": res.scheme, "status": res.status, "message": res.message,
+        "insect": insect.name, "aero": getattr(args, "aero", "blade_element"), "inflow": inflow.label, "scheme": res.scheme, "status": res.status, "message": res.message,
         "steps_per_wingbeat": system.steps_per_wingbeat, "steps_completed": res.steps_completed,
         "first_nonlinear_step": res.first_nonlinear_step, "disturbance": dist,
         "initial_deviation_nd": x0.tolist(),

@@ -173,6 +173,8 @@ class BodyWingSystem:
     table_frames: WingFrames
     #: the ``paper_derivatives`` aero model (dynamics/paper_loads.py); None: the blade-element loads
     deviation_loads: object | None = None
+    #: the uniform induced velocity (dynamics/paper_loads.InflowShift); None: air at rest
+    inflow_shift: object | None = None
 
     @property
     def period_s(self) -> float:

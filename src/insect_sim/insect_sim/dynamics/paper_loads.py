@@ -80,3 +80,37 @@ def with_paper_derivatives(system, orbit, insect_name: str):
     orbit of the blade-element ``system``)."""
     d = paper_derivative_matrix_si(insect_name, system.scales)
     return dataclasses.replace(system, deviation_loads=deviation_loads(d, orbit.samples, system.period_s))
+
+
+@dataclass(frozen=True)
+class InflowShift:
+    """The uniform induced velocity in the wingbeat-resolved loads, quasi-steady in the body
+    state: v(x) = v_trim + dv/du u + dv/dw w + dv/dq q (the tangents of the momentum solve at
+    trim, ``DerivativeResult.induced_velocity_slopes``), the strips seeing the body velocity
+    V + v n_up as in ``insect_aero.inflow``. Quasi-steady because the wake's response time (the
+    time the induced flow needs to cross the disk, ~R / v: 1-2 wingbeats) is short against the
+    body modes (tens of wingbeats); linear because the cycle-averaged model's derivatives are
+    tangents, so to first order the simulation's aerodynamics average to the analysed ones."""
+
+    induced_m_s: float
+    slopes_si: tuple[float, float, float]    # dv/du, dv/dw (-), dv/dq (m/s per rad/s)
+    normal_up: tuple[float, float]
+
+    def shifted(self, u, w, q):
+        """(u, w) the strips see: V + v(x) n_up."""
+        v = self.induced_m_s + self.slopes_si[0] * u + self.slopes_si[1] * w + self.slopes_si[2] * q
+        return u + v * self.normal_up[0], w + v * self.normal_up[1]
+
+
+def with_uniform_inflow(system, trim, derivative_result):
+    """The body + wing system with the uniform inflow of ``trim`` (solved with it) and the
+    induced-velocity slopes of its derivative series."""
+    from insect_aero.inflow import actuator_disk
+    if trim.inflow.name != "uniform":
+        raise ValueError(f"the wingbeat-resolved simulation takes the uniform inflow only, not {trim.inflow.label!r}")
+    sc = system.scales
+    su, sw, sq = derivative_result.induced_velocity_slopes
+    disk = actuator_disk(system.insect, trim.kinematics, trim.inflow.induced_power_factor)
+    shift = InflowShift(float(trim.induced_velocity_m_s), (float(su), float(sw), float(sq) * sc.velocity_m_s * sc.time_s),
+                        tuple(float(v) for v in disk.normal_up))
+    return dataclasses.replace(system, inflow_shift=shift)

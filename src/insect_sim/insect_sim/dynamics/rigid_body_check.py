@@ -21,7 +21,7 @@ from insect_stability.trim import solve_trim
 from insect_sim.dynamics.disturbances import apply_disturbance
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
 from insect_sim.dynamics.orbit import PeriodicOrbit, find_periodic_orbit, scheme_strategy
-from insect_sim.dynamics.paper_loads import AERO_MODELS, with_paper_derivatives
+from insect_sim.dynamics.paper_loads import AERO_MODELS, with_paper_derivatives, with_uniform_inflow
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, Progress, simulate
 
 #: initial disturbances of the identification runs (non-dimensional; well inside the linear range)
@@ -65,6 +65,7 @@ class RigidBodyTest:
     statuses: list
     #: "blade_element", or "paper_derivatives" (then A and the reference eigenvalues are the paper's Table 3 ones)
     aero: str = "blade_element"
+    inflow_label: str = "none"
 
     def comparison(self) -> dict:
         sc = self.scales
@@ -82,17 +83,24 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
                     load_mode: str = DEFAULT_LOAD_STRATEGY, wingbeats: float | None = None,
                     amplitude_nd: float = ID_AMPLITUDE_ND,
                     progress: Callable[[str], None] | None = None, aero: str = "blade_element",
-                    paper_name: str | None = None) -> RigidBodyTest:
+                    paper_name: str | None = None, inflow=None) -> RigidBodyTest:
     """The direct test for one insect; ``progress(message)``, if given, is told each stage and
     every 20th wingbeat of the response runs. ``aero="paper_derivatives"``: the loads of
     ``paper_loads`` with the paper's Table 3 for ``paper_name`` (default: the insect's name),
-    and A from Table 3 as the reference."""
+    and A from Table 3 as the reference. ``inflow`` (an ``insect_aero.inflow.InflowModel``,
+    uniform only): trim, derivatives and the simulated loads with that induced velocity."""
     if aero not in AERO_MODELS:
         raise ValueError(f"unknown aero model {aero!r} (choose {', '.join(AERO_MODELS)})")
     say = progress if progress is not None else (lambda message: None)
-    trim = solve_trim(insect).require()
+    active = inflow is not None and inflow.active
+    if active and aero == "paper_derivatives":
+        raise ValueError("paper_derivatives takes the paper's derivatives as they are: no --inflow with it")
+    trim = (solve_trim(insect, inflow=inflow) if active else solve_trim(insect)).require()
     system = make_system(insect, trim.kinematics, steps_per_wingbeat)
     sc = system.scales
+    if active:
+        result = compute_derivatives(insect, trim)
+        system = with_uniform_inflow(system, trim, result)
     if aero == "paper_derivatives":
         a_der = paper_system_matrix(paper_name or insect.name, sc)
         say(f"{insect.name}: shooting for the blade-element orbit (the periodic part of the loads)")
@@ -128,7 +136,7 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
     eqerr = identify_equation_error(dev, n, sc.wingbeat_period_nd)
     return RigidBodyTest(insect.name, insect.wingbeat_frequency_hz, wingbeats, orbit, a_der, ev_der,
                          {"stroboscopic": strobe, "equation-error": eqerr}, ev_f, sc,
-                         [r.status for r in runs], aero)
+                         [r.status for r in runs], aero, inflow.label if active else "none")
 
 
 def paper_system_matrix(paper_name: str, scales) -> np.ndarray:

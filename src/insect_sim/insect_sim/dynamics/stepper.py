@@ -148,6 +148,8 @@ def _pair_loads(system: BodyWingSystem, cols: _Columns, t_s: float, u, w, q) -> 
         if cols is _FLOATS:
             return float(fx), float(fz), float(my)
         return np.asarray(fx, dtype=float), np.asarray(fz, dtype=float), np.asarray(my, dtype=float)
+    if system.inflow_shift is not None:
+        u, w = system.inflow_shift.shifted(u, w, q)
     return cols.loads(*pair_longitudinal_loads(right_wing_load_array(system.model, geometry,
                                                                      cols.motion_rows(u, w, q))))
 
