@@ -12,6 +12,9 @@ top-level JSON keys, each one its entry under ``inflow.models``).
 
 Human output: the paper-style tables, ours | paper | diff, the check of Tables 4/5/7 recomputed
 from the paper's own Table 3 (with the known misprint flagged) and the §3.3.1 rigid-body check.
+Then the control derivatives of X+, Z+, M+ in the four inputs of Sun & Wang (2007) (dPhi, dphibar,
+dalpha1, dalpha2; series, tangents, linearity range) and the input matrix B (JSON keys
+``control_derivatives_nd``, ``B_nd``, ``B_si``, ``control_series``).
 ``--json`` prints one JSON object ``{"insects": {name: {...}}}``; ``--markdown`` prints the
 comparison tables as Markdown (used for docs/paper_comparison.md).
 
@@ -26,6 +29,8 @@ import argparse
 import json
 import math
 import sys
+
+import numpy as np
 
 from insect_aero.cycle_means import LOAD_PARTS
 from insect_aero.inflow import inflow_from_spec
@@ -359,6 +364,27 @@ def from_paper_check(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
     return text
 
 
+def control_tables(results: list[HoverAnalysis], markdown: bool) -> str:
+    rows, b_rows = [], []
+    for r in results:
+        if r.control is None:
+            continue
+        b_nd = r.input_matrix_nd
+        for j, c in enumerate(r.control.series):
+            reach = (f"{math.degrees(c.linear_range_rad):.1f}" if c.linear_range_rad > 0.0
+                     else f"<{math.degrees(float(np.min(np.abs(c.values_rad[c.values_rad != 0])))):.1f}")
+            rows.append([r.insect.name, c.input_name] + [_f(x, 3) for x in c.tangents]
+                        + [_f(c.fit_rms, 2), reach])
+            b_rows.append([r.insect.name, c.input_name] + [f"{x:+.3e}" for x in b_nd[:, j]])
+    header = ["insect", "input", "X+/rad", "Z+/rad", "M+/rad", "fit rms", "linear to °"]
+    text = _render("Control derivatives (Sun & Wang 2007 inputs; series +-2.5, 5, 10°, cubic fit, tangent "
+                   "at 0; linear to: largest |input| with every main output within 10 % of the tangent)",
+                   header, rows, markdown)
+    text += "\n" + _render("Input matrix B (non-dimensional, time unit c/U, per rad), one column per input",
+                           ["insect", "input", "δu+", "δw+", "δq+", "δθ"], b_rows, markdown)
+    return text
+
+
 def render_all(groups: list[list[HoverAnalysis]] | list[HoverAnalysis], markdown: bool = False) -> str:
     """All tables; ``groups`` holds per insect the analyses of each inflow model (a flat list of
     analyses is read as one model per insect)."""
@@ -368,6 +394,10 @@ def render_all(groups: list[list[HoverAnalysis]] | list[HoverAnalysis], markdown
              table4(groups, markdown), relative_gap_table(groups, markdown), swap_table(groups, markdown),
              table5(groups, markdown),
              table7(groups, markdown), from_paper_check(groups, markdown), rigid_body(groups, markdown)]
+    # --markdown is the paper comparison (docs/paper_comparison.md); the control tables are
+    # not in the paper (docs/control.md has them); they are those of each insect's first model
+    if not markdown:
+        parts.append(control_tables([group[0] for group in groups], markdown))
     for r in (r for group in groups for r in group if not r.ok):
         parts.append(f"TRIM FAILED for {r.insect.name} (inflow {r.inflow.label}): {r.error}\n")
     return "\n".join(parts)
