@@ -250,6 +250,34 @@ add('analyze-missing-file', ('analyze', '--insect', '{tmp}/missing.yaml'),
     r'{tmp}/missing\.yaml: no such file')
 add('analyze-directory', ('analyze', '--insect', '{tmp}'), r'{tmp}: is a directory')
 add('analyze-bad-option', ('analyze', '--bogus'), r'unrecognized arguments: --bogus')
+# --inflow (insect_aero.inflow.inflow_from_spec): model, Ellington's k, the local sector count
+for case_id, spec, reason in (
+        ('unknown', 'sideways', r"unknown model 'sideways'"), ('empty', ',', r'at least one model'),
+        ('twice', 'uniform,uniform', r'listed twice'), ('none-factor', 'none:1.2', r"'none' takes no factor"),
+        ('k-text', 'uniform:abc', r"factor 'abc' is not a number"), ('k-small', 'uniform:0.1', r'induced_power_factor'),
+        ('k-nan', 'local:nan', r'induced_power_factor'), ('k-empty', 'local::16', r'empty induced-power factor'),
+        ('sectors-uniform', 'uniform:1:16', r"only 'local' takes a sector count"),
+        ('sectors-text', 'local:1:x', r"sector count 'x' is not an integer"),
+        ('sectors-1', 'local:1:1', r'n_sectors must be an integer in \[2, 256\]'),
+        ('sectors-huge', 'local:1:100000', r'n_sectors must be an integer in \[2, 256\]')):
+    add(f'analyze-inflow-{case_id}', ('analyze', '--insect', 'hoverfly', '--inflow', spec), rf'--inflow: .*{reason}')
+add('bench-analysis-inflow', ('bench', 'analysis', '--inflow', 'local:1:1'), r'--inflow: .*n_sectors')
+# --aero (insect_sim.dynamics.paper_loads): the paper's derivatives exist for the four paper insects only
+add('identify-aero-not-paper-insect', ('identify', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('identify-aero-unknown', ('identify', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+add('simulate-aero-not-paper-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('simulate-aero-yaml-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', str(HOVERFLY)),
+    r"--aero paper_derivatives: the paper has no Table 3 for '.*hoverfly\.yaml'")
+add('simulate-aero-unknown', ('simulate', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+# --inflow of the wingbeat-resolved commands: none or uniform[:K]
+for cmd in ('simulate', 'identify'):
+    add(f'{cmd}-inflow-local', (cmd, '--inflow', 'local'), r"--inflow: .*takes none or uniform")
+    add(f'{cmd}-inflow-unknown', (cmd, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'")
+    add(f'{cmd}-inflow-k', (cmd, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor')
+    add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
+                                     'hoverfly'), r"--inflow: .*paper's derivatives as they are")
 
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')
