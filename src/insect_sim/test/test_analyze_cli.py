@@ -112,3 +112,34 @@ def test_dispatcher_has_the_analyze_entry():
                           env=ENV, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert set(json.loads(proc.stdout)["insects"]) == {"hoverfly"}
+
+
+def test_inflow_models_side_by_side_in_json():
+    proc = _run("--insect", "hoverfly", "--inflow", "none,uniform", "--json")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)["insects"]["hoverfly"]
+    models = r["inflow"]["models"]
+    assert list(models) == ["none", "uniform"] and r["inflow"]["model"] == "none"
+    none, uniform = models["none"], models["uniform"]
+    # the first model fills the top-level keys, as without --inflow
+    assert none["derivatives_nd"] == r["derivatives_nd"] and none["modes"] == r["modes"]
+    assert none["induced_velocity_m_s"] == 0.0
+    assert uniform["model"] == "uniform" and uniform["induced_power_factor"] == 1.0
+    assert uniform["induced_velocity_U"] == uniform["induced_velocity_m_s"] / r["reference_scales"]["velocity_m_s"]
+    assert 0.8 < uniform["induced_velocity_m_s"] < 1.0          # sqrt(mg / (2 rho Phi R^2)) ~ 0.9 m/s
+    assert set(uniform["derivative_breakdown_nd"]) == {"translational", "rotational", "added_mass",
+                                                       "frozen_inflow", "inflow_response"}
+    assert set(uniform["series_solver"]) == {"u", "w", "q"}
+    assert set(uniform["relative_gap_to_paper"]) == {"mode1_real", "mode1_imag", "mode2", "mode3", "Zw"}
+    for key in ("trim", "derivatives_nd", "system_matrix_nd", "modes", "approximate_eigenvalues_Uc"):
+        assert key in uniform
+
+
+@pytest.mark.parametrize("spec, word", [("none,sideways", "sideways"), ("local:1:1", "n_sectors"),
+                                        ("local:1:abc", "'abc'"), ("local:0.1", "induced_power_factor"),
+                                        ("uniform:1:16", "sector")])
+def test_bad_inflow_exits_2_naming_it(spec, word):
+    proc = _run("--insect", "hoverfly", "--inflow", spec)
+    assert proc.returncode == 2
+    assert word in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert proc.stdout == ""

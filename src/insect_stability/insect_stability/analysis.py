@@ -16,12 +16,14 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from insect_aero.inflow import NO_INFLOW, InflowModel
 from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales, reference_scales
 
 from .approx_roots import ApproximateRoots, approximate_roots
-from .derivatives import (ControlDerivativeResult, StabilityDerivatives, compute_control_derivatives,
-                          compute_derivatives)
+from .derivative_terms import DerivativeTerms, derivative_terms
+from .derivatives import (ControlDerivativeResult, DerivativeResult, StabilityDerivatives,
+                          compute_control_derivatives, compute_derivatives)
 from .linear_model import (STATE_NAMES, EigenAnalysis, analyse_derivatives, eigen_to_json, input_matrix,
                            input_matrix_si)
 from .paper import PaperReproduction, eigen_from_paper_derivatives, paper_values
@@ -41,6 +43,9 @@ class HoverAnalysis:
     paper: dict
     error: str | None
     timings_s: dict = field(default_factory=dict)
+    inflow: InflowModel = NO_INFLOW
+    derivative_result: DerivativeResult | None = None   # series and breakdown behind ``derivatives``
+    terms: DerivativeTerms | None = None                 # closed-form terms of the rotational/added-mass parts
     control: ControlDerivativeResult | None = None   # control derivatives (Sun & Wang 2007)
 
     @property
@@ -75,6 +80,10 @@ class HoverAnalysis:
         }
         if self.derivatives is not None:
             out["derivatives_nd"] = self.derivatives.as_dict()
+        if self.derivative_result is not None:
+            out["derivative_breakdown_nd"] = {k: v.as_dict() for k, v in self.derivative_result.breakdown.items()}
+        if self.terms is not None:
+            out["derivative_terms_nd"] = self.terms.as_dict()
         if self.eigen is not None:
             eig = eigen_to_json(self.eigen)
             out.update({k: v for k, v in eig.items() if k != "source"})
@@ -100,13 +109,37 @@ class HoverAnalysis:
             out["paper"] = self.paper
         return out
 
+    def inflow_json_dict(self) -> dict:
+        """The inflow model, its induced velocity at trim (m/s and in U) and the momentum solves."""
+        t = self.trim
+        out = {"model": self.inflow.name, "label": self.inflow.label,
+               "induced_power_factor": self.inflow.induced_power_factor,
+               "induced_velocity_m_s": t.induced_velocity_m_s,
+               "induced_velocity_U": t.induced_velocity_m_s / self.scales.velocity_m_s,
+               "trim_momentum_residual_n": t.inflow_residual_n}
+        if self.inflow.name == "local":
+            out["n_sectors"] = self.inflow.n_sectors
+        dr = self.derivative_result
+        if dr is not None and dr.induced_velocity_slopes is not None:
+            out["induced_velocity_slopes_U"] = dict(zip(("du", "dw", "dq"), dr.induced_velocity_slopes))
+            out["series_solver"] = {
+                s.variable: {"iterations": [int(i) for i in s.inflow_iterations],
+                             "max_abs_residual_n": float(max(abs(r) for r in s.inflow_residual_n)),
+                             "induced_velocity_m_s": [float(v) for v in s.induced_velocity_m_s]}
+                for s in dr.series}
+        return out
+
 
 def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
-                   with_paper_check: bool = True) -> HoverAnalysis:
+                   with_paper_check: bool = True, inflow: InflowModel = NO_INFLOW,
+                   with_control: bool = True) -> HoverAnalysis:
     """Run the pipeline for one insect (a built-in name, a YAML path, or parameters).
 
     ``paper_name`` selects the paper's values to compare with; it defaults to the name when a
     built-in name is given (a user's file is never matched to the paper by its 'name' field).
+    ``inflow`` selects the induced-velocity model of trim and derivatives (``insect_aero.inflow``).
+    ``with_control`` False leaves out the control derivatives (``control`` None), which a
+    stability sweep does not use.
     Raises :class:`insect_aero.insects.InsectParameterError` for an unknown name or a bad file.
     """
     if isinstance(insect, str):
@@ -116,7 +149,7 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     timings = {}
     t0 = time.perf_counter()
     scales = reference_scales(insect)
-    trim = solve_trim(insect)
+    trim = solve_trim(insect, inflow=inflow)
     timings["trim"] = time.perf_counter() - t0
     paper = paper_values(paper_name) if paper_name else {}
     from_paper = None
@@ -124,18 +157,37 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
         from_paper = eigen_from_paper_derivatives(paper_name)
     if not trim.success:
         return HoverAnalysis(insect, paper_name, scales, trim, None, None, None, from_paper, paper,
-                             trim.message, timings)
+                             trim.message, timings, inflow)
     t1 = time.perf_counter()
-    derivatives = compute_derivatives(insect, trim).derivatives
+    derivative_result = compute_derivatives(insect, trim)
+    derivatives = derivative_result.derivatives
+    # the closed forms take the air as a uniform shift: not the local model's cell field
+    terms = derivative_terms(insect, trim) if trim.inflow.name != "local" else None
     t2 = time.perf_counter()
-    control = compute_control_derivatives(insect, trim)
+    control = compute_control_derivatives(insect, trim) if with_control else None
     t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1
     eigen = analyse_derivatives(derivatives, scales, source="derivatives")
     approx = approximate_roots(derivatives, scales)
     timings["eigen"] = time.perf_counter() - t2
     return HoverAnalysis(insect, paper_name, scales, trim, derivatives, eigen, approx, from_paper, paper,
-                         None, timings, control=control)
+                         None, timings, inflow, derivative_result, terms, control=control)
+
+
+def paper_derivative_swaps(hover: HoverAnalysis) -> dict[str, EigenAnalysis]:
+    """Which derivative moves which mode: the eigen-analysis with one of our nine derivatives
+    replaced by the paper's Table 3 value (the others ours), per derivative name; empty without
+    our derivatives or the paper's."""
+    paper3 = hover.paper.get("table3") if hover.paper else None
+    if hover.derivatives is None or not paper3:
+        return {}
+    ours = hover.derivatives.as_dict()
+    out = {}
+    for name in ours:
+        swapped = dict(ours, **{name: paper3[name]})
+        out[name] = analyse_derivatives(StabilityDerivatives.from_mapping(swapped), hover.scales,
+                                        source=f"ours with the paper's {name}")
+    return out
 
 
 def relative_difference(ours: float, paper: float) -> float:
