@@ -12,8 +12,8 @@ import pytest
 from insect_aero.insects import load_insect
 from insect_sim.cli import analyze_bag as analyze_bag_cli
 from insect_sim.cli.main import main as cli_main
-from insect_stability.offline.bag_analysis import (AGREEMENT_TOLERANCE, VERDICT_DIFFERENT, VERDICT_IDENTICAL,
-                                                   VERDICT_WITHIN_ROUNDING, live_comparison)
+from insect_stability.offline import (AGREEMENT_TOLERANCE, VERDICT_DIFFERENT, VERDICT_IDENTICAL, VERDICT_WITHIN_ROUNDING,
+                                      live_comparison)
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "bags" / "hoverfly_seg10.mcap"

@@ -5,7 +5,7 @@ publishes one report per recorded one, with the recorded stamps, sample counts a
 (integers, exactly); its estimates equal an offline replay of the same bag computed now, in this
 run (exactly, to 4 ulps of the largest entry); and they agree with the numbers recorded in the
 bag (possibly on another machine) within the measured rounding sensitivity
-(insect_stability.offline.bag_analysis.AGREEMENT_TOLERANCE)."""
+(insect_stability.offline.AGREEMENT_TOLERANCE)."""
 import time
 from pathlib import Path
 
@@ -14,7 +14,7 @@ import numpy as np
 from insect_aero.insects import load_insect
 from insect_sim.cli import analyze_bag as analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
-from insect_stability.offline.bag_analysis import AGREEMENT_TOLERANCE, replay_estimates
+from insect_stability.offline import AGREEMENT_TOLERANCE, replay_estimates
 from support.rclpy_context import close_context
 from support.processes import HANG_GUARD_S, Children
 

@@ -38,6 +38,7 @@ import numpy as np
 from insect_aero.nondim import ReferenceScales
 
 from .derivatives import StabilityDerivatives
+from .reporting.formatting import json_number, json_pair
 
 STATE_NAMES = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
 
@@ -221,27 +222,17 @@ def analyse_derivatives(derivatives: StabilityDerivatives, scales: ReferenceScal
     return analyse_matrix(system_matrix(derivatives, scales), scales, source=source)
 
 
-def _num(x: float):
-    """JSON-safe float: nan and inf become None."""
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _pair(z: complex) -> list:
-    return [float(z.real), float(z.imag)]
-
-
 def mode_to_json(mode: Mode) -> dict:
     return {
         "number": mode.number,
         "kind": mode.kind,
-        "eigenvalue_Uc": _pair(mode.eigenvalue_uc),
-        "eigenvalue_n": _pair(mode.eigenvalue_n),
-        "eigenvalue_per_s": _pair(mode.eigenvalue_per_s),
-        "period_s": _num(mode.period_s),
-        "period_wingbeats": _num(mode.period_wingbeats),
-        "time_to_double_or_half_s": _num(mode.time_to_double_or_half_s),
-        "time_to_double_or_half_wingbeats": _num(mode.time_to_double_or_half_wingbeats),
+        "eigenvalue_Uc": json_pair(mode.eigenvalue_uc),
+        "eigenvalue_n": json_pair(mode.eigenvalue_n),
+        "eigenvalue_per_s": json_pair(mode.eigenvalue_per_s),
+        "period_s": json_number(mode.period_s),
+        "period_wingbeats": json_number(mode.period_wingbeats),
+        "time_to_double_or_half_s": json_number(mode.time_to_double_or_half_s),
+        "time_to_double_or_half_wingbeats": json_number(mode.time_to_double_or_half_wingbeats),
         "doubles": bool(mode.doubles),
         "eigenvector": {
             "order": list(STATE_NAMES),
@@ -257,12 +248,12 @@ def eigen_to_json(analysis: EigenAnalysis) -> dict:
     return {
         "source": analysis.source,
         "system_matrix_nd": [[float(x) for x in row] for row in analysis.system_matrix_nd],
-        "eigenvalues_Uc": [_pair(z) for z in analysis.eigenvalues_uc],
-        "eigenvalues_n": [_pair(z) for z in analysis.eigenvalues_n],
-        "eigenvalues_per_s": [_pair(z) for z in analysis.eigenvalues_per_s],
+        "eigenvalues_Uc": [json_pair(z) for z in analysis.eigenvalues_uc],
+        "eigenvalues_n": [json_pair(z) for z in analysis.eigenvalues_n],
+        "eigenvalues_per_s": [json_pair(z) for z in analysis.eigenvalues_per_s],
         "modes": [mode_to_json(m) for m in analysis.modes],
-        "largest_eigenvalue_over_n": _num(analysis.largest_eigenvalue_over_n),
+        "largest_eigenvalue_over_n": json_number(analysis.largest_eigenvalue_over_n),
         "wingbeat_circular_frequency_over_n": WINGBEAT_CIRCULAR_FREQUENCY_N,
-        "rigid_body_ratio": _num(analysis.rigid_body_ratio),
+        "rigid_body_ratio": json_number(analysis.rigid_body_ratio),
         "stable": analysis.stable,
     }

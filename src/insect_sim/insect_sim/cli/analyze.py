@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
@@ -27,6 +26,10 @@ from insect_stability.analysis import HoverAnalysis, analyse_insect
 from insect_stability.derivatives import DERIVATIVE_NAMES
 from insect_stability.linear_model import (KIND_FAST_SUBSIDENCE, KIND_SLOW_SUBSIDENCE, KIND_STABLE_OSCILLATORY,
                            KIND_UNSTABLE_OSCILLATORY, WINGBEAT_CIRCULAR_FREQUENCY_N)
+from insect_stability.reporting.formatting import complex_pm as _c
+from insect_stability.reporting.formatting import number as _f
+from insect_stability.reporting.formatting import ours_paper_diff as _triple
+from insect_stability.reporting.formatting import render_table
 
 PROG = "insect-hover analyze"
 
@@ -42,45 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 # ---------------------------------------------------------------- table rendering
-
-def _f(x, digits=3) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "-"
-    if isinstance(x, str):
-        return x
-    if abs(x) < 1e-10:          # numerical zeros (e.g. the symmetric dronefly's Zu, Mw) print as 0
-        x = 0.0
-    if x != 0.0 and (abs(x) < 10.0 ** (-digits) or abs(x) >= 1e5):
-        return f"{x:.{max(digits - 1, 1)}e}"
-    return f"{x:.{digits}f}"
-
-
-def _c(z, digits=4) -> str:
-    if z is None:
-        return "-"
-    if z.imag == 0.0:
-        return _f(z.real, digits)
-    return f"{_f(z.real, digits)}±{_f(abs(z.imag), digits)}i"
-
+# the shared formatters (insect_stability.reporting.formatting) under this module's short names
 
 def _render(title: str, header: list[str], rows: list[list[str]], markdown: bool) -> str:
-    if markdown:
-        header = [h.replace("|", "\\|") for h in header]
-        rows = [[c.replace("|", "\\|") for c in r] for r in rows]
-        lines = [f"**{title}**", "", "| " + " | ".join(header) + " |",
-                 "|" + "|".join("---" for _ in header) + "|"]
-        lines += ["| " + " | ".join(r) + " |" for r in rows]
-        return "\n".join(lines) + "\n"
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    lines = [title, "  ".join(h.rjust(w) for h, w in zip(header, widths))]
-    lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(lines) + "\n"
-
-
-def _triple(ours, paper, digits=3) -> list[str]:
-    diff = None if ours is None or paper is None else ours - paper
-    return [_f(ours, digits), _f(paper, digits), _f(diff, digits)]
+    return render_table(title, header, rows, markdown, align="right")
 
 
 def _paper_modes(eigen):

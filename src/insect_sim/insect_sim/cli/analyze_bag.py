@@ -7,7 +7,7 @@
 Reads the bag (validated completely first: :func:`insect_sim.recording.bag_io.open_bag`),
 decodes the body states, disturbance events and stability reports (``mcap_ros2``'s decoder on the
 bag's own ``ros2msg`` schemas: no rclpy, no bus), and hands them to
-:func:`insect_stability.offline.bag_analysis.analyse_bag`: the estimator's code replayed on the bag (both
+:func:`insect_stability.offline.analyse_bag`: the estimator's code replayed on the bag (both
 methods), the disturbance responses with the linear-model predictions, the eigenmodes, and
 whether the offline estimate equals the live one recorded in the bag.
 
@@ -85,7 +85,7 @@ def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, ident
     from mcap_ros2._dynamic import generate_dynamic
     from mcap_ros2._vendor.rosidl_adapter.parser import InvalidSpecification
 
-    from insect_stability.offline.bag_analysis import BagStreams, StateStream
+    from insect_stability.offline import BagStreams, StateStream
 
     from insect_sim.recording.bag_io import BagError, open_bag
 
@@ -140,7 +140,7 @@ def _collect(role, order, msg, cols, events, identified, derivatives) -> None:
     """Append one decoded message to its stream."""
     import numpy as np
 
-    from insect_stability.offline.bag_analysis import EventRecord, ReportRecord
+    from insect_stability.offline import EventRecord, ReportRecord
     stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
     if role == "state":
         cols["order"].append(order)
@@ -186,7 +186,7 @@ def _check_finite(path, topic, cols) -> None:
 def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=False, **topics):
     """(BagAnalysis, note) for a bag file; raises BagError / InsectParameterError / BagAnalysisError."""
     from insect_aero.insects import InsectParameterError, load_insect
-    from insect_stability.offline.bag_analysis import analyse_bag
+    from insect_stability.offline import analyse_bag
 
     streams, bag = read_streams(path, allow_unfinalised=allow_unfinalised, **topics)
     if insect is not None:
@@ -207,12 +207,12 @@ def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=F
 
 def write_outputs(result, out_dir, plots: bool = True) -> dict:
     """Write bag_analysis.json and the PNGs into out_dir; {name: path}."""
-    from insect_stability.offline import bag_analysis
+    from insect_stability import offline
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {}
-    doc = bag_analysis.to_json_dict(result)
+    doc = offline.to_json_dict(result)
     if plots:
         from insect_stability.reporting import plots as plotting
         files.update(plotting.write_all(result, out))
@@ -225,7 +225,7 @@ def write_outputs(result, out_dir, plots: bool = True) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from insect_aero.insects import InsectParameterError
-    from insect_stability.offline import bag_analysis
+    from insect_stability import offline
 
     from insect_sim.recording.bag_io import BagError
 
@@ -239,7 +239,7 @@ def run(args: argparse.Namespace) -> int:
     except (BagError, InsectParameterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    except bag_analysis.BagAnalysisError as exc:
+    except offline.BagAnalysisError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     if note:
@@ -248,12 +248,12 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         files = write_outputs(result, args.out, plots=not args.no_plots)
     if args.json:
-        doc = bag_analysis.to_json_dict(result)
+        doc = offline.to_json_dict(result)
         if files:
             doc["files"] = {k: str(v) for k, v in files.items()}
         print(json.dumps(doc, indent=1, allow_nan=False))
     else:
-        print(bag_analysis.render_text(result))
+        print(offline.render_text(result))
         for name, path in files.items():
             print(f"wrote {path}")
     return 0

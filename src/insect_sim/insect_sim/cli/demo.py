@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
 
     # 3. offline identification
     from insect_sim.cli.analyze_bag import analyse_path, write_outputs
-    from insect_stability.offline.bag_analysis import live_summary, render_text
+    from insect_stability.offline import live_summary, render_text
     _stage(3, f"offline analysis of {bag} (the estimator's code on the bag; both methods; plots)")
     t0 = time.monotonic()
     try:

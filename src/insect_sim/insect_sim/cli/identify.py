@@ -11,6 +11,8 @@ import numpy as np
 
 from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
 
+from insect_stability.reporting.formatting import json_pair
+
 from .arguments import STEPS_PER_WINGBEAT, positive_float
 
 
@@ -25,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _ev(ev) -> list:
-    return [[float(np.real(v)), float(np.imag(v))] for v in ev]
+    return [json_pair(v) for v in ev]
 
 
 def insect_report(test) -> dict:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from insect_stability.offline.bag_analysis import BagAnalysis, Segment, paper_table4_eigenvalues
+from insect_stability.offline import BagAnalysis, Segment, paper_table4_eigenvalues
 
 _LABELS = ("δu/U", "δw/U", "δq c/U", "δθ (rad)")
 _STYLE = {
