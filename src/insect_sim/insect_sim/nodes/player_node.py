@@ -127,6 +127,122 @@ def _error(text: str) -> int:
     return 2
 
 
+def open_playable(path: str, topics: list[str] | None, wait_topics: list[str] | None,
+                  recover: bool, log) -> tuple:
+    """(bag, played topics, message classes, QoS profiles) of a bag that can be played in full;
+    :class:`bag_io.BagError` naming the file (and topic, message) otherwise. Nothing is published."""
+    bag = bag_io.open_bag(path, allow_unfinalised=recover)
+    if topics:
+        bag.check_topics(topics)
+    if wait_topics:
+        bag.check_topics(wait_topics)
+    if bag.note:
+        log(f'player: {path}: {bag.note}')
+    played = sorted(set(topics) if topics else set(bag.topics))
+    from insect_sim.nodes.recorder_node import message_class, rclpy_qos
+    try:
+        classes = {t: message_class(bag.topics[t].type_name) for t in played}
+        qos = {t: rclpy_qos(playback_qos(profiles_from_yaml(bag.topics[t].qos_yaml)))
+               for t in played}
+    except (ImportError, AttributeError, ValueError) as error:
+        raise bag_io.BagError(f'{path}: cannot play: {error}') from None
+    check_playable(bag, played, classes)
+    return bag, played, classes, qos
+
+
+def create_publishers(node, played: list[str], classes: dict, qos: dict, make_clock: bool):
+    """({topic: publisher}, the /clock publisher or None)."""
+    pubs = {t: node.create_publisher(classes[t], t, qos[t]) for t in played}
+    clock_pub = None
+    if make_clock:
+        from rosgraph_msgs.msg import Clock
+
+        from insect_sim.nodes.recorder_node import rclpy_qos
+        from insect_sim.recording.qos import QosValues
+        clock_pub = node.create_publisher(
+            Clock, TOPIC_CLOCK, rclpy_qos(QosValues(history='keep_all', depth=PUBLISHER_DEPTH)))
+    return pubs, clock_pub
+
+
+def wait_for_subscriptions(pubs: dict, waited: list[str], count: int, timeout_s: float,
+                           stopped: list) -> int | None:
+    """Wait until each topic of ``waited`` has ``count`` matched subscriptions: None when they
+    have, 130 when stopped, 1 (with the error printed) after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = [t for t in waited if pubs[t].get_subscription_count() < count]
+        if not missing:
+            return None
+        if stopped:
+            return 130
+        if time.monotonic() > deadline:
+            print(f'player: error: after {timeout_s} s, fewer than '
+                  f'{count} subscriber(s) on {", ".join(missing)}',
+                  file=sys.stderr, flush=True)
+            return 1
+        time.sleep(0.01)
+
+
+class LogTimeClock:
+    """``/clock`` from the log times: one Clock message before the first message of each new
+    log time (of one pass over the file)."""
+
+    def __init__(self, publisher):
+        from rosgraph_msgs.msg import Clock
+        self.message_type = Clock
+        self.publisher = publisher
+        self.count = 0
+        self.last_ns = None
+
+    def new_pass(self) -> None:
+        self.last_ns = None
+
+    def before(self, log_time_ns: int, deadline: float) -> None:
+        if self.last_ns is not None and log_time_ns <= self.last_ns:
+            return
+        c = self.message_type()
+        c.clock.sec, c.clock.nanosec = divmod(log_time_ns, 1_000_000_000)
+        publish_blocking(self.publisher, c, deadline)
+        self.last_ns = log_time_ns
+        self.count += 1
+
+
+def sleep_until(target: float, stopped: list) -> None:
+    """Sleep (in short naps, to see a stop) until ``time.monotonic()`` reaches ``target``."""
+    while not stopped and (wait := target - time.monotonic()) > 0:
+        time.sleep(min(wait, 0.05))
+
+
+def play_once(bag, selected: set, pubs: dict, clock: LogTimeClock | None, published: dict, *,
+              fast: bool, rate: float, timeout_s: float, stopped: list) -> None:
+    """One pass over the file: each message in file order, timed by its log time scaled by
+    ``rate`` (none if ``fast``), after its /clock; counts into ``published``."""
+    t0_wall = None
+    if clock is not None:
+        clock.new_pass()
+    for message in bag.messages(selected):
+        if stopped:
+            break
+        if not fast:
+            if t0_wall is None:
+                t0_wall, t0_bag = time.monotonic(), message.log_time_ns
+            sleep_until(t0_wall + (message.log_time_ns - t0_bag) / 1e9 / rate, stopped)
+            if stopped:
+                break
+        deadline = time.monotonic() + timeout_s
+        if clock is not None:
+            clock.before(message.log_time_ns, deadline)
+        publish_blocking(pubs[message.topic], message.data, deadline)
+        published[message.topic] += 1
+
+
+def summary(published: dict, played: list[str], clock: LogTimeClock | None, elapsed_s: float,
+            stopped: bool) -> str:
+    return (f'player: published {sum(published.values())} messages on {len(played)} topics'
+            + (f' (+{clock.count} /clock)' if clock is not None else '')
+            + f' in {elapsed_s:.3f} s' + (' (stopped)' if stopped else ''))
+
+
 def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] | None = None,
          wait_for_subscribers: int = 0, wait_topics: list[str] | None = None,
          wait_timeout_s: float = 30.0, clock: bool = True, loop: bool = False,
@@ -139,31 +255,12 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
     if not fast and not rate > 0:
         return _error(f'--rate must be positive, not {rate}')
     try:
-        bag = bag_io.open_bag(path, allow_unfinalised=recover)
-        if topics:
-            bag.check_topics(topics)
-        if wait_topics:
-            bag.check_topics(wait_topics)
-    except bag_io.BagError as error:
-        return _error(str(error))
-    if bag.note:
-        log(f'player: {path}: {bag.note}')
-    played = sorted(set(topics) if topics else set(bag.topics))
-    from insect_sim.nodes.recorder_node import message_class, rclpy_qos
-    try:
-        classes = {t: message_class(bag.topics[t].type_name) for t in played}
-        qos = {t: rclpy_qos(playback_qos(profiles_from_yaml(bag.topics[t].qos_yaml)))
-               for t in played}
-    except (ImportError, AttributeError, ValueError) as error:
-        return _error(f'{path}: cannot play: {error}')
-    try:
-        check_playable(bag, played, classes)
+        bag, played, classes, qos = open_playable(path, topics, wait_topics, recover, log)
     except bag_io.BagError as error:
         return _error(str(error))
     make_clock = clock and TOPIC_CLOCK not in played
 
     import rclpy
-    from rosgraph_msgs.msg import Clock
 
     from insect_sim.graph.process import NodeSession
 
@@ -176,62 +273,22 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
 
     session = NodeSession(lambda context: rclpy.create_node(NODE_NAME, context=context), ros_args,
                           spin=False)
-    node = session.node
     published = {t: 0 for t in played}
     try:
-        pubs = {t: node.create_publisher(classes[t], t, qos[t]) for t in played}
-        clock_pub = None
-        if make_clock:
-            from insect_sim.recording.qos import QosValues
-            clock_pub = node.create_publisher(
-                Clock, TOPIC_CLOCK, rclpy_qos(QosValues(history='keep_all',
-                                                        depth=PUBLISHER_DEPTH)))
+        pubs, clock_pub = create_publishers(session.node, played, classes, qos, make_clock)
+        log_clock = LogTimeClock(clock_pub) if clock_pub is not None else None
         if wait_for_subscribers > 0:
-            waited = wait_topics or played
-            deadline = time.monotonic() + wait_timeout_s
-            while True:
-                missing = [t for t in waited
-                           if pubs[t].get_subscription_count() < wait_for_subscribers]
-                if not missing:
-                    break
-                if stopped:
-                    return 130
-                if time.monotonic() > deadline:
-                    print(f'player: error: after {wait_timeout_s} s, fewer than '
-                          f'{wait_for_subscribers} subscriber(s) on {", ".join(missing)}',
-                          file=sys.stderr, flush=True)
-                    return 1
-                time.sleep(0.01)
+            code = wait_for_subscriptions(pubs, wait_topics or played, wait_for_subscribers,
+                                          wait_timeout_s, stopped)
+            if code is not None:
+                return code
         log(f'player: playing {path}: {sum(bag.topics[t].message_count for t in played)} '
             f'messages on {len(played)} topics, ' + ('as fast as accepted' if fast
                                                      else f'rate {rate:g}'))
-        selected = set(played)
         start = time.perf_counter()
-        clock_count = 0
         while True:
-            t0_wall = None
-            last_clock = None
-            for message in bag.messages(selected):
-                if stopped:
-                    break
-                if not fast:
-                    if t0_wall is None:
-                        t0_wall, t0_bag = time.monotonic(), message.log_time_ns
-                    target = t0_wall + (message.log_time_ns - t0_bag) / 1e9 / rate
-                    while not stopped and (wait := target - time.monotonic()) > 0:
-                        time.sleep(min(wait, 0.05))
-                    if stopped:
-                        break
-                deadline = time.monotonic() + wait_timeout_s
-                if clock_pub is not None and (last_clock is None
-                                              or message.log_time_ns > last_clock):
-                    c = Clock()
-                    c.clock.sec, c.clock.nanosec = divmod(message.log_time_ns, 1_000_000_000)
-                    publish_blocking(clock_pub, c, deadline)
-                    last_clock = message.log_time_ns
-                    clock_count += 1
-                publish_blocking(pubs[message.topic], message.data, deadline)
-                published[message.topic] += 1
+            play_once(bag, set(played), pubs, log_clock, published, fast=fast, rate=rate,
+                      timeout_s=wait_timeout_s, stopped=stopped)
             if stopped or not loop:
                 break
         everyone = list(pubs.values()) + ([clock_pub] if clock_pub else [])
@@ -245,10 +302,7 @@ def play(path: str, *, rate: float = 1.0, fast: bool = False, topics: list[str] 
         return 1
     finally:
         session.close()
-    total = sum(published.values())
-    print(f'player: published {total} messages on {len(played)} topics'
-          + (f' (+{clock_count} /clock)' if clock_pub else '')
-          + f' in {elapsed:.3f} s' + (' (stopped)' if stopped else ''), flush=True)
+    print(summary(published, played, log_clock, elapsed, bool(stopped)), flush=True)
     return 130 if stopped else 0
 
 
