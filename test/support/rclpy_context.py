@@ -13,3 +13,13 @@ def close_context(context) -> None:
     destroy = getattr(context, 'destroy', None)
     if destroy is not None:
         destroy()
+
+
+def spin_until(executor, predicate, timeout_s: float, what: str) -> None:
+    """Spin ``executor`` until ``predicate()``; an assertion naming ``what`` after ``timeout_s``
+    (a hang guard: the tests end on events, not on this time)."""
+    import time
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f'timed out after {timeout_s} s waiting for {what}'
+        executor.spin_once(timeout_sec=0.05)

@@ -149,6 +149,13 @@ def _check_range(where: str, value: float, bounds: PlausibleRange) -> None:
             f"({bounds.source})")
 
 
+def _check_derived_range(value: float, bounds: PlausibleRange, what: str) -> None:
+    """A quantity derived from several fields; ``what`` names the fields and the value."""
+    if not bounds.low <= value <= bounds.high:
+        raise InsectParameterError(
+            f"{what}, outside the plausible range [{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
+
+
 def _check_fields(origin: str, section: str, mapping: Mapping, known) -> None:
     unknown = [str(k) for k in mapping if k not in known]
     if unknown:
@@ -240,19 +247,15 @@ def _check_consistency(origin: str, t1: Mapping[str, float]) -> None:
     mass_kg = t1["mass_mg"] * 1e-6
     body_length_m = t1["body_length_over_R"] * t1["wing_length_mm"] * 1e-3
     density = mass_kg / body_length_m ** 3
-    bounds = BODY_DENSITY_RANGE
-    if not bounds.low <= density <= bounds.high:
-        raise InsectParameterError(
-            f"{origin}: table1.mass_mg: {t1['mass_mg']:g} mg with a body length of "
-            f"{body_length_m * 1e3:.3g} mm gives a body density m/l_b^3 = {density:.3g} kg/m^3, "
-            f"outside the plausible range [{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
+    _check_derived_range(
+        density, BODY_DENSITY_RANGE,
+        f"{origin}: table1.mass_mg: {t1['mass_mg']:g} mg with a body length of "
+        f"{body_length_m * 1e3:.3g} mm gives a body density m/l_b^3 = {density:.3g} kg/m^3")
     gyration = t1["pitch_inertia_kg_m2"] / (mass_kg * body_length_m ** 2)
-    bounds = GYRATION_RANGE
-    if not bounds.low <= gyration <= bounds.high:
-        raise InsectParameterError(
-            f"{origin}: table1.pitch_inertia_kg_m2: {t1['pitch_inertia_kg_m2']:g} gives a radius of "
-            f"gyration I/(m l_b^2) = {gyration:.3g}, outside the plausible range "
-            f"[{bounds.low:g}, {bounds.high:g}] ({bounds.source})")
+    _check_derived_range(
+        gyration, GYRATION_RANGE,
+        f"{origin}: table1.pitch_inertia_kg_m2: {t1['pitch_inertia_kg_m2']:g} gives a radius of "
+        f"gyration I/(m l_b^2) = {gyration:.3g}")
 
 
 def builtin_insect_path(name: str) -> Path:

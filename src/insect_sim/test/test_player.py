@@ -1,14 +1,13 @@
 """The player node: replays bags on Fast DDS to a real subscriber (in this process) and to a
 real recorder process; order, content and /clock are checked exactly, timing never."""
 import signal
-import time
 
 import pytest
 
 from insect_sim.recording.bag_io import BagWriter, open_bag
 from insect_sim.recording.qos import QosValues, profiles_to_yaml
 from insect_sim.recording.schemas import full_definition
-from support.rclpy_context import close_context
+from support.rclpy_context import close_context, spin_until
 from support.processes import HANG_GUARD_S, Children
 
 TYPE = 'geometry_msgs/msg/WrenchStamped'
@@ -73,10 +72,7 @@ class _Subscriber:
             self.node.create_subscription(cls, topic, self.received[topic].append, qos, raw=True)
 
     def spin_until(self, predicate, timeout_s, what):
-        deadline = time.monotonic() + timeout_s
-        while not predicate():
-            assert time.monotonic() < deadline, f'timed out waiting for {what}'
-            self.executor.spin_once(timeout_sec=0.05)
+        spin_until(self.executor, predicate, timeout_s, what)
 
     def close(self):
         self.node.destroy_node()

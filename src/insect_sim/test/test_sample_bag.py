@@ -6,7 +6,6 @@ publishes one report per recorded one, with the recorded stamps, sample counts a
 run (exactly, to 4 ulps of the largest entry); and they agree with the numbers recorded in the
 bag (possibly on another machine) within the measured rounding sensitivity
 (insect_stability.offline.AGREEMENT_TOLERANCE)."""
-import time
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ from insect_aero.insects import load_insect
 from insect_sim.cli import analyze_bag as analyze_bag_cli
 from insect_sim.recording.bag_io import open_bag
 from insect_stability.offline import AGREEMENT_TOLERANCE, replay_estimates
-from support.rclpy_context import close_context
+from support.rclpy_context import close_context, spin_until
 from support.processes import HANG_GUARD_S, Children
 
 REPO = Path(__file__).resolve().parents[3]
@@ -55,10 +54,7 @@ class _ReportSubscriber:
                                                  self.reports.append, qos)
 
     def spin_until(self, predicate, timeout_s: float, what: str):
-        deadline = time.monotonic() + timeout_s
-        while not predicate():
-            assert time.monotonic() < deadline, f"timed out after {timeout_s} s waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.05)
+        spin_until(self.executor, predicate, timeout_s, what)
 
     def close(self):
         self.executor.shutdown()

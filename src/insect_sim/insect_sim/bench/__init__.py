@@ -14,3 +14,16 @@ BENCHMARKS: dict[str, tuple[str, str, str]] = {
     "recorder": ("insect_sim.bench.recorder", "bench_recorder",
                  "recorder throughput against the raw mcap writer, and its lock-step overhead"),
 }
+
+
+def bench_main(name: str, argv: list[str] | None = None) -> int:
+    """``python3 -m insect_sim.bench.NAME``: the benchmark's own parser (its module's
+    ``add_arguments``), then its function of :data:`BENCHMARKS`."""
+    import argparse
+    import importlib
+
+    module_path, func, _help = BENCHMARKS[name]
+    module = importlib.import_module(module_path)
+    parser = argparse.ArgumentParser(prog=f"python3 -m {module_path}", description=module.__doc__.split("\n\n")[0])
+    module.add_arguments(parser)
+    return int(getattr(module, func)(parser.parse_args(argv)))

@@ -81,9 +81,8 @@ run = bench_analysis
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="insect-hover bench analysis", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return bench_analysis(parser.parse_args(argv))
+    from insect_sim.bench import bench_main
+    return bench_main("analysis", argv)
 
 
 if __name__ == "__main__":

@@ -72,10 +72,9 @@ def bench_bus(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m insect_sim.bench.bus", description=__doc__)
-    add_arguments(parser)
-    return bench_bus(parser.parse_args(argv))
+def main(argv: list[str] | None = None) -> int:
+    from insect_sim.bench import bench_main
+    return bench_main("bus", argv)
 
 
 if __name__ == "__main__":

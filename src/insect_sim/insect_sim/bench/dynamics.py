@@ -149,10 +149,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true")
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python3 -m insect_sim.bench.dynamics", description=__doc__)
-    add_arguments(p)
-    return bench_dynamics(p.parse_args(argv))
+def main(argv: list[str] | None = None) -> int:
+    from insect_sim.bench import bench_main
+    return bench_main("dynamics", argv)
 
 
 if __name__ == "__main__":

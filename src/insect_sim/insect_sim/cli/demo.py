@@ -88,35 +88,26 @@ def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
     return code, summary, time.monotonic() - started
 
 
-def run(args: argparse.Namespace) -> int:
-    from insect_aero.insects import load_insect
-
-    insect = load_insect(args.insect)
-    label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
-    out = check_output_dir(Path(args.out) if args.out else Path("out") / label, "--out",
-                           files=OUTPUT_FILES, force=args.force)
-    out.mkdir(parents=True, exist_ok=True)
-    t_start = time.monotonic()
-    timings = {}
-
-    # 1. analysis against the paper
+def analysis_stage(args, insect, out: Path):
+    """Stage 1: the analysis against the paper; tables on stdout, analysis.json and analysis.md.
+    (HoverAnalysis, the tables as Markdown)."""
+    from insect_aero.insects import BUILTIN_INSECTS
     from insect_stability.analysis import analyse_insect
+
     from insect_sim.cli.analyze import render_all
     _stage(1, f"analysis of the {insect.name}: trim, derivatives, eigenmodes vs Sun, Wang & Xiong (2007)")
-    t0 = time.monotonic()
-    from insect_aero.insects import BUILTIN_INSECTS
     hover = analyse_insect(insect, paper_name=args.insect if args.insect in BUILTIN_INSECTS else None)
     tables_text = render_all([hover])
     tables_md = render_all([hover], markdown=True)
     print(tables_text, flush=True)
     (out / "analysis.json").write_text(json.dumps(hover.to_json_dict(), indent=1, allow_nan=False) + "\n")
     (out / "analysis.md").write_text(tables_md)
-    timings["analysis"] = time.monotonic() - t0
-    if not hover.ok:
-        print(f"{PROG}: error: the trim failed for {insect.name}: {hover.error}", file=sys.stderr)
-        return 1
+    return hover, tables_md
 
-    # 2. the bus run, recorded
+
+def bus_stage(args, out: Path, timings: dict) -> Path | None:
+    """Stage 2: the node graph with the recorder; the bag, or None (a FAILED report written and
+    the error printed) when the run failed."""
     bag = out / "run.mcap"
     wingbeats = 1 + 4 * args.segment_wingbeats
     _stage(2, f"bus run: node graph + recorder, {wingbeats} wingbeats with 4 scripted disturbances -> {bag}")
@@ -132,30 +123,36 @@ def run(args: argparse.Namespace) -> int:
         (out / "report.md").write_text(f"# FAILED: {why} (launch exit {code})\n\n{message}\n\n"
                                        "No identification is reported for this run.\n")
         print(f"{PROG}: error: {why} (exit {code}): {message}", file=sys.stderr)
-        return 1
+        return None
     ident = summary.get("identified") or {}
     if ident:
         lam = ", ".join(f"{re:+.5f}{im:+.5f}i" for re, im in ident.get("eigenvalues_Uc", []))
         _say(f"    live estimate ({ident.get('method')}): {lam}; fit quality {ident.get('fit_quality', 0):.6f}")
+    return bag
 
-    # 3. offline identification
+
+def offline_stage(args, bag: Path, out: Path):
+    """Stage 3: ``analyze-bag`` of the recording into DIR/bag_analysis; (BagAnalysis, {name:
+    file}), or None (the error printed)."""
+    from insect_stability.offline import render_text
+
     from insect_sim.cli.analyze_bag import analyse_path, write_outputs
-    from insect_stability.offline import live_summary, render_text
     _stage(3, f"offline analysis of {bag} (the estimator's code on the bag; both methods; plots)")
-    t0 = time.monotonic()
     try:
         result, note = analyse_path(bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat)
     except ValueError as exc:   # BagError, BagAnalysisError, InsectParameterError
         print(f"{PROG}: error: offline analysis of {bag} failed: {exc}", file=sys.stderr)
-        return 1
+        return None
     files = write_outputs(result, out / "bag_analysis")
     print(render_text(result), flush=True)
-    timings["offline analysis"] = time.monotonic() - t0
+    return result, files
 
-    # 4. the report
+
+def report_stage(args, insect, out: Path, bag: Path, result, files: dict, hover, tables_md: str, timings_text: str,
+                 t_start: float) -> Path:
+    """Stage 4: report.md (the commands, the bag, the wall times, then the analyses)."""
     from insect_stability.reporting.report import write_report
     _stage(4, "report")
-    timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
     run_info = {
         "insect": f"{insect.name} ({args.insect})",
         "commands": f"`insect-hover analyze --insect {args.insect}`; `insect-hover launch --insect {args.insect} "
@@ -165,8 +162,40 @@ def run(args: argparse.Namespace) -> int:
                f"{sum(t['messages'] for t in result.topics.values())} messages on {len(result.topics)} topics",
         "wall time": timings_text + f" (total {time.monotonic() - t_start:.1f} s before the report)",
     }
-    report = write_report(out / "report.md", result, {k: v for k, v in files.items() if k != "json"}, hover,
-                          tables_md, run_info)
+    return write_report(out / "report.md", result, {k: v for k, v in files.items() if k != "json"},
+                        hover, tables_md, run_info)
+
+
+def run(args: argparse.Namespace) -> int:
+    from insect_aero.insects import load_insect
+
+    from insect_stability.offline import live_summary
+
+    insect = load_insect(args.insect)
+    label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
+    out = check_output_dir(Path(args.out) if args.out else Path("out") / label, "--out",
+                           files=OUTPUT_FILES, force=args.force)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.monotonic()
+    timings = {}
+
+    t0 = time.monotonic()
+    hover, tables_md = analysis_stage(args, insect, out)
+    timings["analysis"] = time.monotonic() - t0
+    if not hover.ok:
+        print(f"{PROG}: error: the trim failed for {insect.name}: {hover.error}", file=sys.stderr)
+        return 1
+    bag = bus_stage(args, out, timings)
+    if bag is None:
+        return 1
+    t0 = time.monotonic()
+    offline = offline_stage(args, bag, out)
+    if offline is None:
+        return 1
+    result, files = offline
+    timings["offline analysis"] = time.monotonic() - t0
+    timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
+    report = report_stage(args, insect, out, bag, result, files, hover, tables_md, timings_text, t_start)
     total = time.monotonic() - t_start
     _say(f"[demo] {live_summary(result)}")
     _say(f"[demo] done in {total:.1f} s ({timings_text})")

@@ -40,13 +40,21 @@ def number(x, digits: int = 3) -> str:
     return f"{x:.{digits}f}"
 
 
-def complex_pm(z, digits: int = 4) -> str:
-    """``a±bi`` (the pair by one member) with :func:`number`; "-" for None."""
+def _plus_minus(z, real_text, imag_text, separator: str) -> str:
+    """A conjugate pair by one member: ``real_text(Re) separator imag_text(|Im|) i``; the real
+    part alone for a real number; "-" for None."""
     if z is None:
         return "-"
     if z.imag == 0.0:
-        return number(z.real, digits)
-    return f"{number(z.real, digits)}±{number(abs(z.imag), digits)}i"
+        return real_text(z.real)
+    return f"{real_text(z.real)}{separator}{imag_text(abs(z.imag))}i"
+
+
+def complex_pm(z, digits: int = 4) -> str:
+    """``a±bi`` with :func:`number`; "-" for None."""
+    def text(x):
+        return number(x, digits)
+    return _plus_minus(z, text, text, "±")
 
 
 def signed_complex(z: complex, digits: int = 5) -> str:
@@ -57,12 +65,8 @@ def signed_complex(z: complex, digits: int = 5) -> str:
 
 
 def signed_complex_pm(z, digits: int = 5) -> str:
-    """``+a ± bi`` (the pair by one member), ``+a`` for a real number, "-" for None."""
-    if z is None:
-        return "-"
-    if z.imag == 0.0:
-        return f"{z.real:+.{digits}f}"
-    return f"{z.real:+.{digits}f} ± {abs(z.imag):.{digits}f}i"
+    """``+a ± bi``, ``+a`` for a real number, "-" for None."""
+    return _plus_minus(z, lambda x: f"{x:+.{digits}f}", lambda x: f"{x:.{digits}f}", " ± ")
 
 
 def ours_paper_diff(ours, paper, digits: int = 3) -> list[str]:
