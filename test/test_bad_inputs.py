@@ -250,6 +250,34 @@ add('analyze-missing-file', ('analyze', '--insect', '{tmp}/missing.yaml'),
     r'{tmp}/missing\.yaml: no such file')
 add('analyze-directory', ('analyze', '--insect', '{tmp}'), r'{tmp}: is a directory')
 add('analyze-bad-option', ('analyze', '--bogus'), r'unrecognized arguments: --bogus')
+# --inflow (insect_aero.inflow.inflow_from_spec): model, Ellington's k, the local sector count
+for case_id, spec, reason in (
+        ('unknown', 'sideways', r"unknown model 'sideways'"), ('empty', ',', r'at least one model'),
+        ('twice', 'uniform,uniform', r'listed twice'), ('none-factor', 'none:1.2', r"'none' takes no factor"),
+        ('k-text', 'uniform:abc', r"factor 'abc' is not a number"), ('k-small', 'uniform:0.1', r'induced_power_factor'),
+        ('k-nan', 'local:nan', r'induced_power_factor'), ('k-empty', 'local::16', r'empty induced-power factor'),
+        ('sectors-uniform', 'uniform:1:16', r"only 'local' takes a sector count"),
+        ('sectors-text', 'local:1:x', r"sector count 'x' is not an integer"),
+        ('sectors-1', 'local:1:1', r'n_sectors must be an integer in \[2, 256\]'),
+        ('sectors-huge', 'local:1:100000', r'n_sectors must be an integer in \[2, 256\]')):
+    add(f'analyze-inflow-{case_id}', ('analyze', '--insect', 'hoverfly', '--inflow', spec), rf'--inflow: .*{reason}')
+add('bench-analysis-inflow', ('bench', 'analysis', '--inflow', 'local:1:1'), r'--inflow: .*n_sectors')
+# --aero (insect_sim.dynamics.paper_loads): the paper's derivatives exist for the four paper insects only
+add('identify-aero-not-paper-insect', ('identify', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('identify-aero-unknown', ('identify', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+add('simulate-aero-not-paper-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+    r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'")
+add('simulate-aero-yaml-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', str(HOVERFLY)),
+    r"--aero paper_derivatives: the paper has no Table 3 for '.*hoverfly\.yaml'")
+add('simulate-aero-unknown', ('simulate', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
+# --inflow of the wingbeat-resolved commands: none or uniform[:K]
+for cmd in ('simulate', 'identify'):
+    add(f'{cmd}-inflow-local', (cmd, '--inflow', 'local'), r"--inflow: .*takes none or uniform")
+    add(f'{cmd}-inflow-unknown', (cmd, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'")
+    add(f'{cmd}-inflow-k', (cmd, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor')
+    add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
+                                     'hoverfly'), r"--inflow: .*paper's derivatives as they are")
 
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')
@@ -261,6 +289,24 @@ add('trim-fails-launch', ('launch', '--insect', '{yaml}', '--record', '{tmp}/run
     not_written=('run.mcap',))
 add('trim-fails-node', ('dynamics_node', '--ros-args', '-p', 'insect:={yaml}'),
     r'ERROR.*parameter insect: no hovering trim for hoverfly', HEAVY, how='node')
+
+# -- control (issue 12)
+CTL = ('control', '--insect', 'hoverfly')
+add('control-delay-negative', (*CTL, '--delay-wingbeats', '-1'),
+    r'argument --delay-wingbeats: must be at least 0, got -1')
+add('control-delay-too-large', (*CTL, '--delay-wingbeats', '21'),
+    r'argument --delay-wingbeats: must be at most 20, got 21')
+add('control-delay-not-integer', (*CTL, '--delay-wingbeats', '1.5'),
+    r"argument --delay-wingbeats: not an integer: '1\.5'")
+add('control-design-unknown', (*CTL, '--design', 'pid'), r"argument --design: invalid choice: 'pid'")
+add('control-weight-scale-zero', (*CTL, '--input-weight-scale', '0'),
+    r"argument --input-weight-scale: must be positive, got '0'")
+add('control-weight-scale-nan', (*CTL, '--input-weight-scale', 'nan'),
+    r"argument --input-weight-scale: must be finite, got 'nan'")
+add('control-unknown-insect', ('control', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('control-insect-yaml', ('control', '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.mass_mg: ',
+    t1('mass_mg', 'abc'))
+add('trim-fails-control', ('control', '--insect', '{yaml}'), TRIM, HEAVY)
 
 # -- simulate
 SIM = ('simulate', '--wingbeats', '2')
@@ -418,6 +464,47 @@ add('bench-bus-wingbeats-0', ('bench', 'bus', '--wingbeats', '0'), r'--wingbeats
 add('bench-bus-insect', ('bench', 'bus', '--insects', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
 add('bench-recorder-count-0', ('bench', 'recorder', '--count', '0'), r'--count: .*at least 1')
 add('bench-unknown', ('bench', 'nosuch'), r"invalid choice: 'nosuch'")
+
+# -- sweep (bad --vary text, fields, ranges, output directory, scheduler: refused before any task)
+SW = ('sweep', '--insect', 'hoverfly', '--out', '{tmp}/sw')
+SWV = (*SW, '--vary', 'wingbeat_frequency_hz=150:170:2')
+for value, reason in (('wingbeat_frequency_hz:150:170:2', 'expected FIELD=LO:HI:N'),
+                      ('=150:170:2', 'expected FIELD=LO:HI:N'),
+                      ('wingspan_mm=1:2:2', "unknown field 'wingspan_mm'"),
+                      ('mass_mg=20:30', 'expected LO:HI:N'),
+                      ('mass_mg=20:30:0', 'N must be at least 1'),
+                      ('mass_mg=20:30:-2', 'N must be at least 1'),
+                      ('mass_mg=20:30:2.5', "N '2.5' is not a whole number"),
+                      ('mass_mg=30:20:2', 'LO 30 is above HI 20'),
+                      ('mass_mg=20:20:3', 'LO equals HI, so N must be 1'),
+                      ('mass_mg=nan:20:2', 'LO must be finite'),
+                      ('mass_mg=20:inf:2', 'HI must be finite'),
+                      ('mass_mg=abc:20:2', "LO 'abc' is not a number")):
+    add(f'sweep-vary-{value}', (*SW, '--vary', value), rf"--vary '{re.escape(value)}': .*{reason}",
+        not_written=('sw',))
+add('sweep-vary-twice', (*SWV, '--vary', 'wingbeat_frequency_hz=1:2:2'),
+    r"--vary: field 'wingbeat_frequency_hz' is given more than once", not_written=('sw',))
+add('sweep-vary-too-many-points', (*SW, '--vary', 'mass_mg=20:30:1000', '--vary', 'wing_length_mm=9:10:1000'),
+    r'--vary: 1000000 points is more than the limit', not_written=('sw',))
+add('sweep-workers-0', (*SWV, '--workers', '0'), r'--workers: .*at least 1', not_written=('sw',))
+add('sweep-workers-and-scheduler', (*SWV, '--workers', '2', '--scheduler', 'tcp://127.0.0.1:9'),
+    r'--scheduler: not allowed with argument --workers', not_written=('sw',))
+add('sweep-insect-unknown', ('sweep', '--insect', 'nosuchinsect', '--out', '{tmp}/sw', '--vary', 'mass_mg=20:30:2'),
+    r"--insect: unknown insect 'nosuchinsect'", not_written=('sw',))
+add('sweep-insect-missing-file', ('sweep', '--insect', '{tmp}/missing.yaml', '--out', '{tmp}/sw',
+                                  '--vary', 'mass_mg=20:30:2'),
+    r'--insect: {tmp}/missing\.yaml: no such file', not_written=('sw',))
+add('sweep-insect-yaml', ('sweep', '--insect', '{yaml}', '--out', '{tmp}/sw', '--vary', 'mass_mg=20:30:2'),
+    rf'{YAML_FILE}: table1\.mass_mg: ', t1('mass_mg', '0.0273'), not_written=('sw',))
+add('sweep-out-existing', (*SWV[:-3], '{tmp}/old', *SWV[-2:]),
+    r'--out {tmp}/old: exists \(use --force to replace it\)', existing=('old/sweep.csv',))
+add('sweep-out-missing-dir', (*SWV[:-3], '{tmp}/nodir/sw', *SWV[-2:]),
+    r'--out {tmp}/nodir/sw: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('sweep-out-is-file', (*SWV[:-3], '{tmp}/old.csv', *SWV[-2:]),
+    r'--out {tmp}/old\.csv: exists and is not a directory', existing=('old.csv',))
+add('sweep-out-unwritable', (*SWV[:-3], '/proc/sweep', *SWV[-2:]), r'--out /proc/sweep: ')
+add('sweep-scheduler-unreachable', (*SWV, '--scheduler', 'tcp://127.0.0.1:9'),
+    r'--scheduler tcp://127\.0\.0\.1:9: cannot connect', not_written=('sw',))
 
 # -- smoke
 add('smoke-count-0', ('smoke', '--count', '0'), r'--count: .*at least 1')

@@ -42,6 +42,17 @@ def test_json_has_the_documented_keys(all_json):
                               "eigenvector"}
             assert len(m["eigenvector"]["magnitude"]) == 4 and len(m["eigenvector"]["phase_deg"]) == 4
         assert "lambda4_eq31_Uc" in r["approximate_eigenvalues_Uc"]
+        assert r["control_inputs"] == ["dPhi", "dphibar", "dalpha1", "dalpha2"]
+        assert set(r["control_derivatives_nd"]) == set(r["control_inputs"])
+        assert all(set(v) == {"X", "Z", "M"} for v in r["control_derivatives_nd"].values())
+        for key in ("B_nd", "B_si"):
+            assert len(r[key]) == 4 and all(len(row) == 4 for row in r[key]) and r[key][3] == [0.0] * 4
+        # B's force rows are the control derivatives over m+, the moment row over I+ (Eq. 28)
+        scales = r["reference_scales"]
+        for j, control in enumerate(r["control_inputs"]):
+            d = r["control_derivatives_nd"][control]
+            assert r["B_nd"][0][j] == pytest.approx(d["X"] / scales["mass_nd"], rel=1e-12)
+            assert r["B_nd"][2][j] == pytest.approx(d["M"] / scales["inertia_nd"], rel=1e-12)
         assert r["largest_eigenvalue_over_n"] > 0
         assert "paper" in r and "table4" in r["paper"]
         if name == "bumblebee":
@@ -101,3 +112,34 @@ def test_dispatcher_has_the_analyze_entry():
                           env=ENV, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert set(json.loads(proc.stdout)["insects"]) == {"hoverfly"}
+
+
+def test_inflow_models_side_by_side_in_json():
+    proc = _run("--insect", "hoverfly", "--inflow", "none,uniform", "--json")
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout)["insects"]["hoverfly"]
+    models = r["inflow"]["models"]
+    assert list(models) == ["none", "uniform"] and r["inflow"]["model"] == "none"
+    none, uniform = models["none"], models["uniform"]
+    # the first model fills the top-level keys, as without --inflow
+    assert none["derivatives_nd"] == r["derivatives_nd"] and none["modes"] == r["modes"]
+    assert none["induced_velocity_m_s"] == 0.0
+    assert uniform["model"] == "uniform" and uniform["induced_power_factor"] == 1.0
+    assert uniform["induced_velocity_U"] == uniform["induced_velocity_m_s"] / r["reference_scales"]["velocity_m_s"]
+    assert 0.8 < uniform["induced_velocity_m_s"] < 1.0          # sqrt(mg / (2 rho Phi R^2)) ~ 0.9 m/s
+    assert set(uniform["derivative_breakdown_nd"]) == {"translational", "rotational", "added_mass",
+                                                       "frozen_inflow", "inflow_response"}
+    assert set(uniform["series_solver"]) == {"u", "w", "q"}
+    assert set(uniform["relative_gap_to_paper"]) == {"mode1_real", "mode1_imag", "mode2", "mode3", "Zw"}
+    for key in ("trim", "derivatives_nd", "system_matrix_nd", "modes", "approximate_eigenvalues_Uc"):
+        assert key in uniform
+
+
+@pytest.mark.parametrize("spec, word", [("none,sideways", "sideways"), ("local:1:1", "n_sectors"),
+                                        ("local:1:abc", "'abc'"), ("local:0.1", "induced_power_factor"),
+                                        ("uniform:1:16", "sector")])
+def test_bad_inflow_exits_2_naming_it(spec, word):
+    proc = _run("--insect", "hoverfly", "--inflow", spec)
+    assert proc.returncode == 2
+    assert word in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert proc.stdout == ""
