@@ -34,7 +34,7 @@ import numpy as np
 
 from insect_aero.cycle_means import LOAD_PARTS
 from insect_aero.inflow import inflow_from_spec
-from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
+from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError
 
 from insect_stability.analysis import HoverAnalysis, analyse_insect, paper_derivative_swaps, relative_difference
 from insect_stability.derivatives import DERIVATIVE_NAMES
@@ -44,6 +44,8 @@ from insect_stability.reporting.formatting import complex_pm as _c
 from insect_stability.reporting.formatting import number as _f
 from insect_stability.reporting.formatting import ours_paper_diff as _triple
 from insect_stability.reporting.formatting import render_table
+
+from .arguments import resolve_insects
 
 PROG = "insect-hover analyze"
 
@@ -393,15 +395,6 @@ def insect_json(group: list[HoverAnalysis]) -> dict:
 
 # ---------------------------------------------------------------- entry points
 
-def _resolve(selection: str):
-    """[(insect params, paper name or None)], or raise InsectParameterError."""
-    if selection == "all":
-        return [(load_insect(n), n) for n in BUILTIN_INSECTS]
-    if selection in BUILTIN_INSECTS:
-        return [(load_insect(selection), selection)]
-    return [(load_insect(selection), None)]
-
-
 def _inflow_models(text: str):
     """The --inflow list, or raise ValueError naming the bad entry."""
     specs = [x for x in text.split(",") if x.strip()]
@@ -424,7 +417,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2
     try:
-        insects = _resolve(args.insect)
+        insects = resolve_insects(args.insect)
     except InsectParameterError as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2

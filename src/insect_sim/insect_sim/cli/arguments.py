@@ -108,3 +108,14 @@ def check_output_dir(path: str | os.PathLike, option: str, files: tuple[str, ...
         if (path / name).exists() and not force:
             raise UsageError(f'{label}: {path / name} exists (use --force to replace it)')
     return path
+
+
+def resolve_insects(selection: str) -> list:
+    """``--insect NAME|all|PATH.yaml``: [(insect params, paper name or None)], or raise
+    InsectParameterError."""
+    from insect_aero.insects import BUILTIN_INSECTS, load_insect
+    if selection == "all":
+        return [(load_insect(n), n) for n in BUILTIN_INSECTS]
+    if selection in BUILTIN_INSECTS:
+        return [(load_insect(selection), selection)]
+    return [(load_insect(selection), None)]

@@ -22,14 +22,14 @@ import sys
 
 import numpy as np
 
-from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
+from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError
 
 from insect_stability.analysis import analyse_insect
 from insect_stability.control_design import (DESIGNS, INPUT_MAX_RAD, MAX_CHECKED_DELAY, STATE_MAX,
                                              ControlDesignError, ControlStudy, control_study, study_to_json)
 from insect_stability.linear_model import STATE_NAMES
 
-from .arguments import int_range, positive_float
+from .arguments import int_range, positive_float, resolve_insects
 
 PROG = "insect-hover control"
 MAX_DELAY_WINGBEATS = 20
@@ -132,17 +132,9 @@ def render(study: ControlStudy) -> str:
 
 # ---------------------------------------------------------------- entry points
 
-def _resolve(selection: str):
-    if selection == "all":
-        return [(load_insect(n), n) for n in BUILTIN_INSECTS]
-    if selection in BUILTIN_INSECTS:
-        return [(load_insect(selection), selection)]
-    return [(load_insect(selection), None)]
-
-
 def run(args: argparse.Namespace) -> int:
     try:
-        insects = _resolve(args.insect)
+        insects = resolve_insects(args.insect)
     except InsectParameterError as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2
