@@ -16,3 +16,16 @@ BENCHMARKS: dict[str, tuple[str, str, str]] = {
     "sweep": ("insect_sim.bench.sweep", "bench_sweep",
               "sweep points per second on 1 and 2 Dask workers and the scaling efficiency"),
 }
+
+
+def bench_main(name: str, argv: list[str] | None = None) -> int:
+    """``python3 -m insect_sim.bench.NAME``: the benchmark's own parser (its module's
+    ``add_arguments``), then its function of :data:`BENCHMARKS`."""
+    import argparse
+    import importlib
+
+    module_path, func, _help = BENCHMARKS[name]
+    module = importlib.import_module(module_path)
+    parser = argparse.ArgumentParser(prog=f"python3 -m {module_path}", description=module.__doc__.split("\n\n")[0])
+    module.add_arguments(parser)
+    return int(getattr(module, func)(parser.parse_args(argv)))

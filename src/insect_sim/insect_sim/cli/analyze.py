@@ -34,12 +34,18 @@ import numpy as np
 
 from insect_aero.cycle_means import LOAD_PARTS
 from insect_aero.inflow import inflow_from_spec
-from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError, load_insect
+from insect_aero.insects import BUILTIN_INSECTS, InsectParameterError
 
 from insect_stability.analysis import HoverAnalysis, analyse_insect, paper_derivative_swaps, relative_difference
 from insect_stability.derivatives import DERIVATIVE_NAMES
 from insect_stability.linear_model import (KIND_FAST_SUBSIDENCE, KIND_SLOW_SUBSIDENCE, KIND_STABLE_OSCILLATORY,
                            KIND_UNSTABLE_OSCILLATORY, WINGBEAT_CIRCULAR_FREQUENCY_N)
+from insect_stability.reporting.formatting import complex_pm as _c
+from insect_stability.reporting.formatting import number as _f
+from insect_stability.reporting.formatting import ours_paper_diff as _triple
+from insect_stability.reporting.formatting import render_table
+
+from .arguments import resolve_insects
 
 PROG = "insect-hover analyze"
 
@@ -59,45 +65,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 # ---------------------------------------------------------------- table rendering
-
-def _f(x, digits=3) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "-"
-    if isinstance(x, str):
-        return x
-    if abs(x) < 1e-10:          # numerical zeros (e.g. the symmetric dronefly's Zu, Mw) print as 0
-        x = 0.0
-    if x != 0.0 and (abs(x) < 10.0 ** (-digits) or abs(x) >= 1e5):
-        return f"{x:.{max(digits - 1, 1)}e}"
-    return f"{x:.{digits}f}"
-
-
-def _c(z, digits=4) -> str:
-    if z is None:
-        return "-"
-    if z.imag == 0.0:
-        return _f(z.real, digits)
-    return f"{_f(z.real, digits)}±{_f(abs(z.imag), digits)}i"
-
+# the shared formatters (insect_stability.reporting.formatting) under this module's short names
 
 def _render(title: str, header: list[str], rows: list[list[str]], markdown: bool) -> str:
-    if markdown:
-        header = [h.replace("|", "\\|") for h in header]
-        rows = [[c.replace("|", "\\|") for c in r] for r in rows]
-        lines = [f"**{title}**", "", "| " + " | ".join(header) + " |",
-                 "|" + "|".join("---" for _ in header) + "|"]
-        lines += ["| " + " | ".join(r) + " |" for r in rows]
-        return "\n".join(lines) + "\n"
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    lines = [title, "  ".join(h.rjust(w) for h, w in zip(header, widths))]
-    lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(lines) + "\n"
-
-
-def _triple(ours, paper, digits=3) -> list[str]:
-    diff = None if ours is None or paper is None else ours - paper
-    return [_f(ours, digits), _f(paper, digits), _f(diff, digits)]
+    return render_table(title, header, rows, markdown, align="right")
 
 
 def _paper_modes(eigen):
@@ -424,15 +395,6 @@ def insect_json(group: list[HoverAnalysis]) -> dict:
 
 # ---------------------------------------------------------------- entry points
 
-def _resolve(selection: str):
-    """[(insect params, paper name or None)], or raise InsectParameterError."""
-    if selection == "all":
-        return [(load_insect(n), n) for n in BUILTIN_INSECTS]
-    if selection in BUILTIN_INSECTS:
-        return [(load_insect(selection), selection)]
-    return [(load_insect(selection), None)]
-
-
 def _inflow_models(text: str):
     """The --inflow list, or raise ValueError naming the bad entry."""
     specs = [x for x in text.split(",") if x.strip()]
@@ -455,7 +417,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2
     try:
-        insects = _resolve(args.insect)
+        insects = resolve_insects(args.insect)
     except InsectParameterError as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2

@@ -16,6 +16,8 @@ import numpy as np
 
 from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParameterError, load_insect
 
+from insect_stability.reporting.formatting import json_pair
+
 from .arguments import STEPS_PER_WINGBEAT, positive_float
 
 
@@ -48,7 +50,7 @@ def simulation_inflow(spec: str, aero: str):
 
 
 def _ev(ev) -> list:
-    return [[float(np.real(v)), float(np.imag(v))] for v in ev]
+    return [json_pair(v) for v in ev]
 
 
 def insect_report(test) -> dict:
