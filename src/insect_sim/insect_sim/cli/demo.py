@@ -12,8 +12,10 @@
 4. the report, ``report.md``: the tables against the paper, live vs offline vs derivative
    eigenvalues, the plots.
 
-Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory); a
-``DIR`` that holds the report of an earlier run is refused unless ``--force``.
+Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory). The
+default folder is the demo's own and is replaced on every run, so the README's command can be run
+again; a ``DIR`` given with ``--out`` that holds the report of an earlier run is refused unless
+``--force``.
 Progress goes to stderr. Exit codes: 0 done; 1 a stage failed (the message says which);
 2 bad input (unknown insect, bad option).
 """
@@ -173,8 +175,9 @@ def run(args: argparse.Namespace) -> int:
 
     insect = load_insect(args.insect)
     label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
+    # the default folder is the demo's own (replaced each run); a folder the user names is guarded
     out = check_output_dir(Path(args.out) if args.out else Path("out") / label, "--out",
-                           files=OUTPUT_FILES, force=args.force)
+                           files=OUTPUT_FILES, force=args.force or args.out is None)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.monotonic()
     timings = {}
