@@ -73,6 +73,11 @@ def plan(args):
     return script, wingbeats * spw
 
 
+#: the progress monitor's node: the dynamics node waits for its /clock subscription before step 0,
+#: so the progress shown does not depend on how fast discovery is against the run
+MONITOR_NODE_NAME = "launcher_monitor"
+
+
 class Progress:
     """Follows /clock and the identified eigenmodes from this process (a small monitor node)."""
 
@@ -94,7 +99,7 @@ class Progress:
 
         from insect_msgs.msg import StabilityReport
         from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
-        node = rclpy.create_node("launcher_monitor", context=context)
+        node = rclpy.create_node(MONITOR_NODE_NAME, context=context)
         node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
         node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
         return node
@@ -175,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
     insect = load_insect(args.insect)
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
-                        overwrite=args.overwrite, estimator=not args.no_estimator)
+                        overwrite=args.overwrite, estimator=not args.no_estimator,
+                        clock_monitor=MONITOR_NODE_NAME)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True))

@@ -333,8 +333,9 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
     return script
 
 
-def _required_subscribers(estimator: bool, record: bool) -> list[str]:
-    """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics."""
+def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | None = None) -> list[str]:
+    """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics
+    (``clock_monitor``: a progress monitor on /clock that must see the run from step 0)."""
     from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
     readers = {TOPIC_STATE: ["aero"], TOPIC_CLOCK: ["wing_kinematics"], TOPIC_EVENTS: [], TOPIC_ODOM: [],
                TOPIC_TF: []}
@@ -344,6 +345,8 @@ def _required_subscribers(estimator: bool, record: bool) -> list[str]:
     if record:
         for names in readers.values():
             names.append(RECORDER_NODE_NAME)
+    if clock_monitor:
+        readers[TOPIC_CLOCK].append(clock_monitor)
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
 
 
@@ -351,7 +354,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
-                reset_on_divergence: bool = False) -> list[NodeSpec]:
+                reset_on_divergence: bool = False, clock_monitor: str | None = None) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
@@ -380,7 +383,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
-           "required_subscribers": _required_subscribers(estimator, bool(record)),
+           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor),
            "reset_on_divergence": reset_on_divergence}
     if step_timeout_s is not None:          # else the node's default
         dyn["step_timeout_s"] = step_timeout_s
