@@ -33,10 +33,27 @@ def _index(kind_message) -> int:
     return int(kind_message.wrench.force.x)
 
 
-def test_records_every_message_with_sim_time_and_complete_schemas(tmp_path, ros_env):
+#: another node subscribing /clock on the domain (as every use_sim_time node does): the
+#: publisher must still wait for the recorder itself, or its first /clock messages are lost
+STRAY_CLOCK_SUBSCRIBER = '''
+import rclpy
+from rosgraph_msgs.msg import Clock
+rclpy.init()
+node = rclpy.create_node('stray_clock_subscriber')
+node.create_subscription(Clock, '/clock', lambda message: None, 10)
+print('stray: subscribed', flush=True)
+rclpy.spin(node)
+'''
+
+
+@pytest.mark.parametrize('stray', [False, True], ids=['alone', 'stray-clock-subscriber'])
+def test_records_every_message_with_sim_time_and_complete_schemas(tmp_path, ros_env, stray):
     bag = tmp_path / 'run.mcap'
     count, topics, clock_every = 3000, 3, 10
     with Children(ros_env) as children:
+        if stray:
+            children.start('-c', STRAY_CLOCK_SUBSCRIBER).wait_for_line('stray: subscribed')
+            time.sleep(1.0)  # let the stray subscription be discovered before the recorder runs
         recorder = children.start(*RECORDER, bag)
         recorder.wait_for_line('recorder: recording')
         publisher = _publisher(children, count, topics, clock_every)

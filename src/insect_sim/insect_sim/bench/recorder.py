@@ -36,6 +36,7 @@ from pathlib import Path
 
 from insect_sim.bench.clock_watch import ClockWatch, with_extra_clock_subscriber
 from insect_sim.cli.arguments import int_range
+from insect_sim.nodes.recorder_node import NODE_NAME as RECORDER_NODE
 
 CLOCK_DT_NS = 1_000_000  # the publisher's simulated time step: 1 ms per message
 TOPIC_PREFIX = '/bench/topic'
@@ -85,6 +86,22 @@ def default_kind() -> str:
         return 'wrench'
 
 
+def _unmatched(node, publishers, args: argparse.Namespace) -> str | None:
+    """Why the publishers may not start yet: a count of matched subscribers is not enough when
+    another node on the domain subscribes too (a /clock subscriber would let the first /clock
+    messages go out before the recorder subscribed), so the named nodes are waited for."""
+    from insect_sim.graph.endpoints import unmatched_endpoints
+    for publisher in publishers:
+        if publisher.get_subscription_count() < args.subscribers:
+            return f'{publisher.topic_name}: fewer than {args.subscribers} subscriber(s)'
+        if args.subscriber_node:
+            why = unmatched_endpoints(node, publisher.topic_name, publisher,
+                                      [args.subscriber_node], 'subscribers')
+            if why:
+                return why
+    return None
+
+
 def _publish_main(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -106,10 +123,9 @@ def _publish_main(args: argparse.Namespace) -> int:
         clock = node.create_publisher(Clock, '/clock', qos) if args.clock_every else None
         everyone = list(pubs.values()) + ([clock] if clock else [])
         deadline = time.monotonic() + args.timeout
-        while any(p.get_subscription_count() < args.subscribers for p in everyone):
+        while waiting := _unmatched(node, everyone, args):
             if time.monotonic() > deadline:
-                print(f'publisher: error: no {args.subscribers} subscriber(s) on every topic '
-                      f'within {args.timeout} s', flush=True)
+                print(f'publisher: error: within {args.timeout} s: {waiting}', flush=True)
                 return 1
             time.sleep(0.01)
         print('publisher: START', flush=True)
@@ -412,6 +428,9 @@ def _publisher_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--clock-every', type=int, default=0,
                         help='publish /clock before every N-th message (0: no /clock)')
     parser.add_argument('--subscribers', type=int, default=1)
+    parser.add_argument('--subscriber-node', default=RECORDER_NODE,
+                        help='start once this node subscribes every topic (default: %(default)s; '
+                             "'' for counts only)")
     parser.add_argument('--timeout', type=float, default=15.0)
 
 

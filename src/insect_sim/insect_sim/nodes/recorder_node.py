@@ -14,8 +14,9 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   else (no header) the latest ``/clock`` received, 0 before the first.
   The stamp, not the arrival, makes the times deterministic: a subscription that lags behind
   ``/clock`` would otherwise log a later simulated time than the message's own.
-- SIGINT/SIGTERM: stop discovering, take what is still queued (at most 0.25 s: a graph that is
-  still running never goes quiet), finalise the file (summary and indexes), print a summary,
+- SIGINT/SIGTERM: stop discovering, take everything the subscriptions hold (every message
+  received before the signal, however long that takes), then what arrives within 0.25 s (at
+  most: a graph that is still running never goes quiet), finalise the file (summary and indexes), print a summary,
   exit 0. Started by the launcher, it gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG). After SIGKILL the completed chunks are in the file (flushed
   after each chunk); see docs/recording.md, "Recovery".
 
@@ -225,11 +226,36 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
     return RecorderNode()
 
 
+def take_queued(node, *, max_s: float) -> tuple[int, bool]:
+    """Take, without waiting, every message the node's subscriptions hold, one per subscription
+    in turn, and run its callback; a subscription is done the first time its queue is empty, so
+    everything received before the call is taken however long the callbacks take (a time-capped
+    spin lost the tail of a burst on a loaded machine). Returns (messages taken, complete);
+    ``complete`` is false if max_s ran out first (a publisher faster than the callbacks)."""
+    pending = list(node.subscriptions)
+    taken, started = 0, time.monotonic()
+    while pending:
+        if time.monotonic() - started > max_s:
+            return taken, False
+        still = []
+        for subscription in pending:
+            with subscription.handle:
+                message_info = subscription.handle.take_message(subscription.msg_type,
+                                                                subscription.raw)
+            if message_info is None:
+                continue
+            subscription.callback(message_info[0])
+            taken += 1
+            still.append(subscription)
+        pending = still
+    return taken, True
+
+
 def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=(),
            chunk_size: int = bag_io.DEFAULT_CHUNK_SIZE, compression: str | None = None,
            discovery_period_s: float = DEFAULT_DISCOVERY_PERIOD_S, quiet: bool = False,
            ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
-           max_drain_s: float = 0.25) -> int:
+           max_drain_s: float = 0.25, max_take_s: float = 60.0) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
     event); returns the exit code.
 
@@ -268,9 +294,13 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
             f'chunks of {chunk_size} bytes)')
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
             executor.spin_once(timeout_sec=0.05)
-        # Take what the subscriptions still hold: spin until nothing came for drain_s, but no
-        # longer than max_drain_s in all (a graph that goes on publishing never goes quiet).
         node.timer.cancel()
+        taken, complete = take_queued(node, max_s=max_take_s)
+        if not complete:
+            log(f'recorder: warning: still taking messages after {max_take_s:g} s (a publisher '
+                f'outpaces the recorder); stopped with {taken} taken since the signal')
+        # Then what was in flight at the signal: spin until nothing came for drain_s, but no
+        # longer than max_drain_s (a graph that goes on publishing never goes quiet).
         node.last_message_monotonic = drain_started = time.monotonic()
         while (context.ok() and time.monotonic() - node.last_message_monotonic < drain_s
                and time.monotonic() - drain_started < max_drain_s):
