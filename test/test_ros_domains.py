@@ -67,3 +67,24 @@ def test_a_test_holds_its_domain(ros_domain, ros_env, ros_domains):
         for _ in usable_domain_ids():
             acquire_domain('probe', exclude={d for d in usable_domain_ids()
                                              if d not in (ros_domain, second)}, wait_s=0)
+
+
+def test_an_id_an_orphaned_process_still_uses_is_skipped(lock_dir):
+    """A process whose environment names a domain (an orphaned node holds no lock) keeps the
+    allocator off that id while it lives; the id is given out again once it has gone."""
+    ids = usable_domain_ids()
+    used, spare = ids[0], ids[1]
+    orphan = subprocess.Popen([sys.executable, '-c', 'import sys; sys.stdin.read()'],
+                              stdin=subprocess.PIPE, env={'ROS_DOMAIN_ID': str(used)})
+    try:
+        assert orphan.pid in ros_domains.processes_on_domain(used)
+        others = set(ids) - {used, spare}
+        with acquire_domain('test', exclude=others, wait_s=0) as lease:
+            assert lease.domain_id == spare
+            with pytest.raises(RuntimeError, match='held'):
+                acquire_domain('test', exclude=others, wait_s=0)
+    finally:
+        orphan.communicate(b'')
+    assert orphan.pid not in ros_domains.processes_on_domain(used)
+    with acquire_domain('test', exclude=set(ids) - {used}, wait_s=0) as lease:
+        assert lease.domain_id == used

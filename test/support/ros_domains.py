@@ -18,6 +18,9 @@ range.
   range are left out: with the Linux default that leaves 101 and 215..232 (19 ids). If nothing
   is left (a machine with an unusual ephemeral range), the whole 101..232 is used.
 
+An id whose domain a live process still uses (its environment says ``ROS_DOMAIN_ID=<id>``: a
+node orphaned by a killed run) is skipped although its lock is free.
+
 The lock: ``fcntl.flock(LOCK_EX | LOCK_NB)`` on ``<LOCK_DIR>/<id>.lock``. The kernel drops it
 when the holder closes the file or dies, so a crashed run leaves nothing held. The lock file
 says who holds it (pid, test, working directory), to read when all ids are busy. The file
@@ -128,6 +131,23 @@ def _holders(ids: list[int]) -> str:
     return '\n'.join(lines)
 
 
+def processes_on_domain(domain_id: int, proc: Path = Path('/proc')) -> list[int]:
+    """PIDs of live processes (readable by us) whose environment names this domain id: a node
+    orphaned by an earlier run holds no lock but still talks on its domain, and one stray
+    subscriber there changes what a test's publisher sees (a test on that domain lost its first
+    /clock messages so). Empty where /proc is not there."""
+    needle = f'ROS_DOMAIN_ID={domain_id}'.encode()
+    pids = []
+    for entry in proc.glob('[0-9]*'):
+        try:
+            variables = (entry / 'environ').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        if needle in variables and int(entry.name) != os.getpid():
+            pids.append(int(entry.name))
+    return pids
+
+
 def acquire_domain(owner: str, exclude: set[int] = frozenset(),
                    wait_s: float = WAIT_FOR_FREE_ID_S) -> DomainLease:
     """Hold a free domain id (not in ``exclude``), the least recently taken first (the lock
@@ -141,9 +161,13 @@ def acquire_domain(owner: str, exclude: set[int] = frozenset(),
     while True:
         for domain_id in ordered:
             lease = _try_lock(domain_id, owner)
+            if lease is not None and processes_on_domain(domain_id):
+                lease.release()        # held by nobody, but used: an orphan is on it
+                lease = None
             if lease is not None:
                 return lease
         if time.monotonic() > deadline:
-            raise RuntimeError(f'every ROS domain id of {ids[0]}..{ids[-1]} has been held for '
-                               f'{wait_s:.0f} s; holders ({LOCK_DIR}):\n{_holders(ids)}')
+            raise RuntimeError(f'every ROS domain id of {ids[0]}..{ids[-1]} has been held (or used '
+                               f'by a process without a lock) for {wait_s:.0f} s; holders '
+                               f'({LOCK_DIR}):\n{_holders(ids)}')
         time.sleep(0.5)
