@@ -12,17 +12,18 @@ where the process boundary matters: commands that start ROS processes (``launch`
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import os
 import re
 import subprocess
 import sys
-import traceback
+import tempfile
 from pathlib import Path
 from typing import Callable
 
 import pytest
+
+from support.forked import run_forked
 
 REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = Path(sys.executable).parent
@@ -569,62 +570,29 @@ def _fill(text: str, tmp: Path) -> str:
     return text.replace('{yaml}', str(tmp / 'bad.yaml')).replace('{tmp}', str(tmp))
 
 
-def _entry(case: Case):
-    """The function the console script of the case calls (``main`` of the CLI or of a node)."""
-    return _console_script(case.argv[0] if case.how == 'node' else 'insect-hover')
+def _entry(case: Case) -> str:
+    """The console script the case runs (the CLI, or a node executable)."""
+    return f'console:{case.argv[0] if case.how == "node" else "insect-hover"}'
 
 
-def _preload() -> None:
-    """Import what the commands import, once, so that each forked case starts at once."""
-    import importlib
+def _preload_modules() -> list[str]:
+    """What the commands import, imported once by the fork server so each case starts at once."""
+    import importlib.metadata
 
     from insect_sim.cli import main as cli
-    for module_path, _ in cli.SUBCOMMANDS.values():
-        importlib.import_module(module_path)
-    for name in NODES:
-        _console_script(name)
-    import rclpy  # noqa: F401
+    nodes = [ep.module for ep in importlib.metadata.entry_points(group='console_scripts')
+             if ep.name in NODES]
+    return ['insect_sim.cli.main', *(m for m, _ in cli.SUBCOMMANDS.values()), *nodes, 'rclpy']
 
 
-def _forked(function, argv: list[str], tmp: Path, prog: str = 'insect-hover') -> Outcome:
-    """Run ``sys.exit(function(argv))`` in a forked copy of this process, as the console script
-    would (an uncaught exception prints its traceback, exit status 1); kill it at the deadline."""
-    import signal
-    import time
+def _forked(entry: str, argv: list[str], tmp: Path, prog: str = 'insect-hover',
+            env: dict | None = None) -> Outcome:
+    """Run the entry point with argv as its console script would, in a process forked from the
+    clean fork server of support.forked; killed at the deadline."""
     out_path, err_path = tmp / '.stdout', tmp / '.stderr'
-    with open(out_path, 'wb') as out, open(err_path, 'wb') as err:
-        pid = os.fork()
-        if pid == 0:  # the child: never returns into pytest
-            code = 1
-            try:
-                os.dup2(out.fileno(), 1)
-                os.dup2(err.fileno(), 2)
-                sys.stdout = io.TextIOWrapper(os.fdopen(1, 'wb', closefd=False), line_buffering=True)
-                sys.stderr = io.TextIOWrapper(os.fdopen(2, 'wb', closefd=False), line_buffering=True)
-                sys.argv = [str(VENV_BIN / prog), *argv]
-                try:
-                    result = function(argv)
-                    code = result if isinstance(result, int) else (0 if result is None else 1)
-                except SystemExit as stop:
-                    code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 1)
-                except BaseException:  # noqa: BLE001 - the interpreter's own report of it
-                    traceback.print_exc()
-                    code = 1
-                sys.stdout.flush()
-                sys.stderr.flush()
-            finally:
-                os._exit(code)
-    deadline = time.monotonic() + DEADLINE_S
-    code = None
-    while time.monotonic() < deadline:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            code = os.waitstatus_to_exitcode(status)
-            break
-        time.sleep(0.01)
-    else:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+    code = run_forked(entry, argv, prog=str(VENV_BIN / prog),
+                      env=dict(os.environ) if env is None else env, out_path=out_path,
+                      err_path=err_path, deadline_s=DEADLINE_S, preload=_preload_modules())
     return Outcome(code, out_path.read_text(errors='replace'), err_path.read_text(errors='replace'))
 
 
@@ -651,8 +619,8 @@ def run_case(case: Case, tmp: Path, env: dict) -> Outcome:
     if case.how == 'executable':
         return _subprocess([str(VENV_BIN / argv[0]), *argv[1:]], env)
     if case.how == 'node':
-        return _forked(_entry(case), argv[1:], tmp, prog=argv[0])
-    return _forked(_entry(case), argv, tmp)
+        return _forked(_entry(case), argv[1:], tmp, prog=argv[0], env=env)
+    return _forked(_entry(case), argv, tmp, env=env)
 
 
 def _prepare_existing(case: Case, tmp: Path) -> dict[Path, bytes]:
@@ -700,7 +668,9 @@ def problems(case: Case, outcome: Outcome, tmp: Path, before: dict[Path, bytes])
 
 @pytest.fixture(scope='module')
 def preloaded():
-    _preload()
+    """The fork server, started (and its imports done) before the first case's timing."""
+    with tempfile.TemporaryDirectory() as tmp:
+        _forked(IN_CLI, ['--help'], Path(tmp))
 
 
 @pytest.fixture
@@ -727,7 +697,7 @@ def test_force_replaces_an_existing_output(tmp_path, preloaded):
     """The neighbour of 'simulate-out-existing': with --force the file is replaced."""
     old = tmp_path / 'old.csv'
     old.write_text('precious contents\n')
-    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '1', '--out', str(old), '--force'], tmp_path)
+    outcome = _forked(IN_CLI, ['simulate', '--wingbeats', '1', '--out', str(old), '--force'], tmp_path)
     assert outcome.code == 0, outcome.stderr
     assert old.read_text().startswith('step,t_s,')
 
@@ -735,27 +705,23 @@ def test_force_replaces_an_existing_output(tmp_path, preloaded):
 def test_simulate_without_disturbance_reports_no_relative_difference(tmp_path, preloaded):
     """No disturbance: the linear response is zero, so a relative difference is undefined; the
     summary says n/a (JSON: null) instead of dividing by a tiny floor."""
-    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2'], tmp_path)
+    outcome = _forked(IN_CLI, ['simulate', '--wingbeats', '2'], tmp_path)
     assert outcome.code == 0, outcome.stderr
     assert 'max relative difference n/a' in outcome.stdout, outcome.stdout
-    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2', '--json'], tmp_path)
+    outcome = _forked(IN_CLI, ['simulate', '--wingbeats', '2', '--json'], tmp_path)
     import json
     summary = json.loads(outcome.stdout)
     assert summary['vs_linear_derivatives']['max_rel_error_linear_range'] is None
-    outcome = _forked(_in_cli, ['simulate', '--wingbeats', '2', '--disturb', 'du=0.001'], tmp_path)
+    outcome = _forked(IN_CLI, ['simulate', '--wingbeats', '2', '--disturb', 'du=0.001'], tmp_path)
     assert 'n/a' not in outcome.stdout and 'max relative difference' in outcome.stdout
 
 
-def _in_cli(argv):
-    from insect_sim.cli import main as cli
-    return cli.main(argv)
+IN_CLI = 'insect_sim.cli.main:main'
 
 
 if __name__ == '__main__':
     # Count tracebacks over the whole table: python test/test_bad_inputs.py (in the ROS env).
-    import tempfile
     env = dict(os.environ)
-    _preload()
     counts = {'traceback': 0, 'fail': 0, 'hang': 0}
     for case in CASES:
         with tempfile.TemporaryDirectory() as tmp:

@@ -39,9 +39,14 @@ def message_class(name: str, kind: str = 'msg'):
 
 
 def reliable_qos():
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    """Reliable and transient-local: each message is published once, as soon as the writer has
+    matched the reader; the reader may match the writer a moment later, and a volatile reader
+    then never gets what was written before (Fast DDS sends a GAP for it: eProsima/Fast-DDS
+    PR 532, issue 2641). This failed the test under load; the writer's history closes the gap."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
-                      reliability=ReliabilityPolicy.RELIABLE)
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 # --- Generic filling and comparison -------------------------------------------------------------

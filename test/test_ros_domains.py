@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from support import ros_domains
+from support import ros_domains as ros_domains_module
 from support.ros_domains import acquire_domain, fast_dds_ports, usable_domain_ids
 
 TEST_DIR = Path(__file__).resolve().parent
@@ -26,7 +27,9 @@ def test_ids_avoid_the_defaults_and_fit_the_port_formula():
 
 @pytest.fixture
 def lock_dir(tmp_path, monkeypatch):
+    """A private lock directory; processes of other runs on the real domains are not seen."""
     monkeypatch.setattr(ros_domains, 'LOCK_DIR', tmp_path / 'locks')
+    monkeypatch.setattr(ros_domains, 'SKIP_IDS_IN_USE', False)
     return tmp_path / 'locks'
 
 
@@ -34,7 +37,7 @@ def test_leases_are_exclusive_across_processes(lock_dir):
     ids = usable_domain_ids()
     code = (f'import sys; sys.path.insert(0, {str(TEST_DIR)!r}); '
             'from pathlib import Path; from support import ros_domains as r; '
-            f'r.LOCK_DIR = Path({str(lock_dir)!r}); '
+            f'r.LOCK_DIR = Path({str(lock_dir)!r}); r.SKIP_IDS_IN_USE = False; '
             'lease = r.acquire_domain("other process"); print(lease.domain_id, flush=True); '
             'sys.stdin.read()')
     other = subprocess.Popen([sys.executable, '-c', code], stdin=subprocess.PIPE,
@@ -69,15 +72,18 @@ def test_a_test_holds_its_domain(ros_domain, ros_env, ros_domains):
                                              if d not in (ros_domain, second)}, wait_s=0)
 
 
-def test_an_id_an_orphaned_process_still_uses_is_skipped(lock_dir):
+def test_an_id_an_orphaned_process_still_uses_is_skipped(ros_domains, tmp_path, monkeypatch):
     """A process whose environment names a domain (an orphaned node holds no lock) keeps the
-    allocator off that id while it lives; the id is given out again once it has gone."""
+    allocator off that id while it lives; the id is given out again once it has gone. The two
+    ids are held in the real lock directory for the test (no other run uses them), and offered
+    from a private one."""
     ids = usable_domain_ids()
-    used, spare = ids[0], ids[1]
+    used, spare = ros_domains(), ros_domains()
+    monkeypatch.setattr(ros_domains_module, 'LOCK_DIR', tmp_path / 'locks')
     orphan = subprocess.Popen([sys.executable, '-c', 'import sys; sys.stdin.read()'],
                               stdin=subprocess.PIPE, env={'ROS_DOMAIN_ID': str(used)})
     try:
-        assert orphan.pid in ros_domains.processes_on_domain(used)
+        assert orphan.pid in ros_domains_module.processes_on_domain(used)
         others = set(ids) - {used, spare}
         with acquire_domain('test', exclude=others, wait_s=0) as lease:
             assert lease.domain_id == spare
@@ -85,6 +91,6 @@ def test_an_id_an_orphaned_process_still_uses_is_skipped(lock_dir):
                 acquire_domain('test', exclude=others, wait_s=0)
     finally:
         orphan.communicate(b'')
-    assert orphan.pid not in ros_domains.processes_on_domain(used)
+    assert orphan.pid not in ros_domains_module.processes_on_domain(used)
     with acquire_domain('test', exclude=set(ids) - {used}, wait_s=0) as lease:
         assert lease.domain_id == used

@@ -42,6 +42,7 @@ OFFSETS_PER_DOMAIN = (0, 1)            # d0, d2: multicast discovery and user tr
 OFFSETS_PER_PARTICIPANT = (10, 11)     # d1, d3: unicast discovery and user traffic
 LOCK_DIR = Path(os.environ.get('INSECT_HOVER_DOMAIN_LOCK_DIR', '/tmp/insect-hover-ros-domains'))
 WAIT_FOR_FREE_ID_S = 900.0             # all ids held: wait (another run ends), then fail
+SKIP_IDS_IN_USE = True                 # skip an id a live process without its lock uses
 
 
 def fast_dds_ports(domain_id: int, participants: int = MAX_PARTICIPANTS) -> list[int]:
@@ -161,7 +162,7 @@ def acquire_domain(owner: str, exclude: set[int] = frozenset(),
     while True:
         for domain_id in ordered:
             lease = _try_lock(domain_id, owner)
-            if lease is not None and processes_on_domain(domain_id):
+            if lease is not None and SKIP_IDS_IN_USE and processes_on_domain(domain_id):
                 lease.release()        # held by nobody, but used: an orphan is on it
                 lease = None
             if lease is not None:

@@ -71,3 +71,34 @@ def wait_for_named_subscribers(node, publishers: dict, required: dict, timeout_s
         if not missing or time.monotonic() > deadline:
             return missing
         time.sleep(0.02)
+
+
+class LateSubscription:
+    """A subscription created only once its topic has a publisher in the ROS graph.
+
+    Matching is decided on each side separately: a writer may see our reader (and publish)
+    before our reader has matched the writer, and a volatile reader never gets what was
+    written in that window (Fast DDS answers it with a GAP: eProsima/Fast-DDS PR 532, issue
+    2641). Under load the window reached seconds: a replay into the estimator lost its first
+    messages. A reader created after its participant already knows the writer is matched with
+    it on creation, before the writer can see it, so there is no window. ``subscription`` is
+    None until then.
+    """
+
+    def __init__(self, node, msg_type, topic: str, callback, qos, period_s: float = 0.02,
+                 **kwargs):
+        self.subscription = None
+        self._node, self._topic = node, topic
+        self._create = lambda: node.create_subscription(msg_type, topic, callback, qos, **kwargs)
+        self._timer = None
+        if not self._poll():
+            self._timer = node.create_timer(period_s, self._poll)
+
+    def _poll(self) -> bool:
+        if self.subscription is None and self._node.count_publishers(self._topic) > 0:
+            self.subscription = self._create()
+        if self.subscription is not None and self._timer is not None:
+            self._timer.cancel()
+            self._node.destroy_timer(self._timer)
+            self._timer = None
+        return self.subscription is not None

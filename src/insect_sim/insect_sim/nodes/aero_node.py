@@ -24,7 +24,7 @@ from insect_aero.nondim import reference_scales
 from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
 from insect_sim.graph.sim_setup import declare_insect
 
@@ -74,8 +74,8 @@ class AeroNode(Node):
         self._wrench.header.frame_id = "base_link"
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
-        self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
-        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self._subs = (LateSubscription(self, WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS),
+                      LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS))
         self._ready = False
         self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips")
 

@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_CLOCK,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
-from insect_sim.graph.endpoints import parse_endpoint_list, unmatched_endpoints
+from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent
 from tf2_msgs.msg import TFMessage
@@ -180,7 +180,7 @@ class DynamicsNode(Node):
         self._publish_wing_roots()
         self._flap = WingFlapCache(s.system)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
-        self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
+        self._sub_wrench = LateSubscription(self, WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
         # keep-all on both sides: every request is taken and answered (a burst overwrites nothing)
         self.create_service(InjectDisturbance, SERVICE_INJECT, self._on_inject, qos_profile=SERVICE_QOS)
         self.create_service(Trigger, SERVICE_RESET, self._on_reset, qos_profile=SERVICE_QOS)
@@ -263,6 +263,8 @@ class DynamicsNode(Node):
             (f"publishers of {TOPIC_KINEMATICS}", self.count_publishers(TOPIC_KINEMATICS), 1),
         )
         missing = [f"{label}: {have}/{need}" for label, have, need in checks if have < need]
+        if self._sub_wrench.subscription is None:
+            missing.append(f"subscription of {TOPIC_WRENCH}: not created yet")
         ours = {TOPIC_STATE: self._pub_state, TOPIC_CLOCK: self._pub_clock, TOPIC_EVENTS: self._pub_events,
                 TOPIC_ODOM: self._pub_odom, TOPIC_TF: self._pub_tf}
         for topic, names in self._required_subs.items():
@@ -274,7 +276,9 @@ class DynamicsNode(Node):
                 missing.append(why)
         for topic, names in self._required_pubs.items():
             if topic == TOPIC_WRENCH:
-                why = unmatched_endpoints(self, topic, self._sub_wrench, names, "publishers")
+                why = (unmatched_endpoints(self, topic, self._sub_wrench.subscription, names, "publishers")
+                       if self._sub_wrench.subscription is not None
+                       else f"publishers of {topic}: none discovered yet")
             elif not (present := {i.node_name for i in self.get_publishers_info_by_topic(topic)}) >= set(names):
                 why = f"publishers of {topic}: no endpoint of {', '.join(sorted(set(names) - present))} yet"
             else:

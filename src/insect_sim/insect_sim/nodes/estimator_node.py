@@ -24,6 +24,7 @@ from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
+from insect_sim.graph.endpoints import LateSubscription
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 from insect_aero.nondim import reference_scales
@@ -92,8 +93,8 @@ class EstimatorNode(Node):
         self._spw = spw
         self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
         self._pub_derivatives = self.create_publisher(StabilityReport, TOPIC_DERIVATIVE_MODES, LATCHED_QOS)
-        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
-        self.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS)
+        self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS),
+                      LateSubscription(self, DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS))
         self._published_derivatives = False
         self.last_estimate = None
         self._last_analysis = None

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
 
@@ -52,7 +52,7 @@ class KinematicsNode(Node):
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
         self._batch: dict[int, WingKinematics] = {}
-        self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        self._sub_clock = LateSubscription(self, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
