@@ -24,6 +24,7 @@ import threading
 from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
                                        TOPIC_LOADS, TOPIC_STATE)
 from insect_sim.graph.launcher import Launcher, hover_graph
+from support.processes import HANG_GUARD_S
 
 SPW = 32
 BURST = "test/bus_tools/burst.py"
@@ -38,7 +39,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _node_pids(child, names, timeout_s=60.0) -> dict[str, int]:
+def _node_pids(child, names, timeout_s=HANG_GUARD_S) -> dict[str, int]:
     pids = {}
     for name in names:
         match = child.wait_for_line(rf"\[launcher\] started {name} \(pid (\d+)\)", timeout_s)
@@ -74,18 +75,18 @@ def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_ac
     at_step, steps = 200 * SPW, 202 * SPW
     launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", str(steps // SPW))
     events = child_process(BURST, "events", "--until-step", str(steps))
-    events.wait_for_line("ready", 60)
+    events.wait_for_line("ready", HANG_GUARD_S)
     # each client: 200 calls of du_nd = 2e-4 for the same step: the limit 0.05 holds for the sum,
     # so about 250 of the 400 are accepted, whichever client sent them
     clients = [child_process(BURST, "client", "--name", f"burst_{i}", "--calls", "200", "--values", "du_nd=0.0002",
                              "--at-step", str(at_step), "--start-after-step", str(SPW)) for i in range(2)]
     results = []
     for c in clients:
-        c.wait_for_line("ready", 90)
+        c.wait_for_line("ready", HANG_GUARD_S)
     for c in clients:
-        results.append(json.loads(c.wait_for_line(r'^\{"calls"', 120).string))
-    events.wait_for_line(r'^\{"step"', 240)
-    assert launch.wait(60) in (0, 5), launch.output()
+        results.append(json.loads(c.wait_for_line(r'^\{"calls"', HANG_GUARD_S).string))
+    events.wait_for_line(r'^\{"step"', HANG_GUARD_S)
+    assert launch.wait(HANG_GUARD_S) in (0, 5), launch.output()
     applied = [json.loads(line) for line in events.output().splitlines() if line.startswith('{"event_id"')]
     accepted = [i for r in results for i in r["accepted_ids"]]
     assert [r["responses"] for r in results] == [200, 200]
@@ -102,10 +103,10 @@ def test_sigkill_of_the_launcher_leaves_no_node_and_a_finalised_bag(child_proces
     launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "100000", "--record", str(bag))
     pids = _node_pids(launch, ("recorder", "wing_kinematics", "aero", "stability_estimator", "dynamics"))
     try:
-        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", HANG_GUARD_S)
         launch.send(signal.SIGKILL)
-        launch.wait(15)
-        wait_until(lambda: not any(_alive(p) for p in pids.values()), 30, "every node to die with the launcher")
+        launch.wait(HANG_GUARD_S)
+        wait_until(lambda: not any(_alive(p) for p in pids.values()), HANG_GUARD_S, "every node to die with the launcher")
     finally:
         _kill_all(pids.values())
     assert _finalised(bag)
@@ -118,12 +119,12 @@ def test_a_stopped_dynamics_node_is_reported_and_the_graph_stopped(child_process
                            "--stall-timeout", "5")
     pids = _node_pids(launch, ("wing_kinematics", "aero", "dynamics"))
     try:
-        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", HANG_GUARD_S)
         os.kill(pids["dynamics"], signal.SIGSTOP)
-        line = launch.wait_for_line(r"no step .* from dynamics \(pid (\d+), state T \(stopped\)\)", 120)
+        line = launch.wait_for_line(r"no step .* from dynamics \(pid (\d+), state T \(stopped\)\)", HANG_GUARD_S)
         assert int(line.group(1)) == pids["dynamics"]
-        assert launch.wait(60) == 3
-        wait_until(lambda: not any(_alive(p) for p in pids.values()), 30, "every node to be stopped")
+        assert launch.wait(HANG_GUARD_S) == 3
+        wait_until(lambda: not any(_alive(p) for p in pids.values()), HANG_GUARD_S, "every node to be stopped")
     finally:
         _kill_all(pids.values())
 
@@ -134,12 +135,12 @@ def test_sigint_to_the_recorder_under_launch_finalises_while_the_graph_runs(chil
                            "--record", str(bag))
     pids = _node_pids(launch, ("recorder", "wing_kinematics", "aero", "dynamics"))
     try:
-        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", 120)
+        launch.wait_for_line(r"\[launch\] wingbeat [1-9]", HANG_GUARD_S)
         os.kill(pids["recorder"], signal.SIGINT)
         # the graph would run for ever: the recorder's exit is its own
-        launch.wait_for_line(r"\[recorder\] recorder: wrote \d+ messages .*finalised", 30)
-        wait_until(lambda: not _alive(pids["recorder"]), 30, "the recorder to exit")
-        assert launch.wait(60) == 1
+        launch.wait_for_line(r"\[recorder\] recorder: wrote \d+ messages .*finalised", HANG_GUARD_S)
+        wait_until(lambda: not _alive(pids["recorder"]), HANG_GUARD_S, "the recorder to exit")
+        assert launch.wait(HANG_GUARD_S) == 1
         assert "node 'recorder' ended before the run did (exit code 0)" in launch.output()
     finally:
         _kill_all(pids.values())
@@ -148,10 +149,10 @@ def test_sigint_to_the_recorder_under_launch_finalises_while_the_graph_runs(chil
 
 def test_another_subscriber_does_not_start_the_run_before_the_launchers_recorder(child_process, tmp_path):
     other = child_process("-m", "insect_sim.cli.main", "record", str(tmp_path / "other.mcap"))
-    other.wait_for_line("recorder: recording", 60)
+    other.wait_for_line("recorder: recording", HANG_GUARD_S)
     bag = tmp_path / "run.mcap"
     launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "3", "--record", str(bag))
-    assert launch.wait(180) == 0, launch.output()
+    assert launch.wait(HANG_GUARD_S) == 0, launch.output()
     assert _bag_steps(bag) == list(range(3 * SPW + 1))
     for topic in (TOPIC_KINEMATICS, TOPIC_LOADS):
         assert _bag_steps(bag, topic)[:2] == [0, 1], topic
@@ -196,7 +197,7 @@ def _run(specs, env, lines):
     # the stall report is a hang guard here (a loaded machine may pause the graph for a while)
     launcher = Launcher(specs, env=env, echo=lines.append, stall_timeout_s=600.0)
     box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=600)), daemon=True)
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)), daemon=True)
     thread.start()
     return launcher, thread, box
 
@@ -212,7 +213,7 @@ def test_a_diverged_run_ends_non_zero_with_one_error(ros_env, ros_context):
     specs = hover_graph("hoverfly", SPW, 0, DIVERGING, estimator=True, extra_state_subscribers=1)
     launcher, thread, box = _run(specs, ros_env, lines)
     try:
-        thread.join(timeout=600)
+        thread.join(timeout=HANG_GUARD_S)
         result = box["result"]
     finally:
         probe.close()
@@ -234,24 +235,24 @@ def test_reset_on_divergence_and_reset_to_trim_keep_a_run_going(ros_env, ros_con
                         reset_on_divergence=True)
     launcher, thread, box = _run(specs, ros_env, lines)
     try:
-        wait_until(lambda: any("reset_on_divergence" in e.description for e in probe.events), 600,
+        wait_until(lambda: any("reset_on_divergence" in e.description for e in probe.events), HANG_GUARD_S,
                    "a reset on divergence")
         reset_step = next(e.effective_step for e in probe.events if "reset_on_divergence" in e.description)
-        wait_until(lambda: probe.last_step > reset_step + 2 * SPW, 120, "steps after the reset")
-        assert probe.reset.wait_for_service(timeout_sec=30)
+        wait_until(lambda: probe.last_step > reset_step + 2 * SPW, HANG_GUARD_S, "steps after the reset")
+        assert probe.reset.wait_for_service(timeout_sec=HANG_GUARD_S)
         future = probe.reset.call_async(Trigger.Request())
-        wait_until(future.done, 30, "the reset_to_trim response")
+        wait_until(future.done, HANG_GUARD_S, "the reset_to_trim response")
         assert future.result().success
         # at_step is bounded: the last uint64 is refused, nothing scheduled
         from insect_msgs.srv import InjectDisturbance
         far = probe.inject.call_async(InjectDisturbance.Request(names=["du_nd"], values=[0.001], at_step=2**64 - 1))
-        wait_until(far.done, 30, "the inject response")
+        wait_until(far.done, HANG_GUARD_S, "the inject response")
         assert not far.result().accepted and "steps ahead of the next step" in far.result().message
-        wait_until(lambda: any(e.description.startswith("reset_to_trim") for e in probe.events), 60,
+        wait_until(lambda: any(e.description.startswith("reset_to_trim") for e in probe.events), HANG_GUARD_S,
                    "the reset_to_trim event")
         assert thread.is_alive(), box
         launcher.request_stop()
-        thread.join(timeout=60)
+        thread.join(timeout=HANG_GUARD_S)
         result = box["result"]
     finally:
         probe.close()

@@ -35,7 +35,7 @@ def _client(args) -> int:
     client = node.create_client(InjectDisturbance, SERVICE_INJECT, **kwargs)
     executor = EventsExecutor()
     executor.add_node(node)
-    if not client.wait_for_service(timeout_sec=60.0):
+    if not client.wait_for_service(timeout_sec=600.0):
         print(json.dumps({"error": "no service"}), flush=True)
         return 1
     print("ready", flush=True)

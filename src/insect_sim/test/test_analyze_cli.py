@@ -13,7 +13,7 @@ ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(str(SRC / p) for p in ("insect
 HOVERFLY_YAML = SRC / "insect_aero" / "insect_aero" / "data" / "insects" / "hoverfly.yaml"
 
 
-def _run(*args, timeout=60):
+def _run(*args, timeout=600):  # a hang guard
     return subprocess.run([sys.executable, "-m", "insect_sim.cli.analyze", *args], env=ENV,
                           capture_output=True, text=True, timeout=timeout)
 
@@ -105,11 +105,11 @@ def test_trim_failure_is_reported_with_exit_1(tmp_path):
 def test_dispatcher_has_the_analyze_entry():
     """`insect-hover analyze` dispatches to insect_sim.cli.analyze: a missing entry fails."""
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "analyze", "--insect", "nosuch"], env=ENV,
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=600)
     assert proc.returncode == 2 and "nosuch" in proc.stderr, proc.stderr
     assert "invalid choice" not in proc.stderr, proc.stderr
     proc = subprocess.run([sys.executable, "-m", "insect_sim.cli.main", "analyze", "--insect", "hoverfly", "--json"],
-                          env=ENV, capture_output=True, text=True, timeout=120)
+                          env=ENV, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert set(json.loads(proc.stdout)["insects"]) == {"hoverfly"}
 

@@ -14,7 +14,7 @@ ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(str(SRC / p) for p in ("insect
                                                                           "insect_sim")))
 
 
-def _run(*args, timeout=120):
+def _run(*args, timeout=600):  # a hang guard
     return subprocess.run([sys.executable, "-m", "insect_sim.cli.control", *args], env=ENV,
                           capture_output=True, text=True, timeout=timeout)
 

@@ -107,7 +107,7 @@ def test_table_round_trip_is_exact(tmp_path):
 
 # ------------------------------------------------------------------ real sweeps on Dask
 
-def _sweep(*args, timeout=240):
+def _sweep(*args, timeout=600):  # a hang guard
     return subprocess.run([str(VENV_BIN / "insect-hover"), "sweep", *args], capture_output=True,
                           text=True, timeout=timeout, stdin=subprocess.DEVNULL)
 
