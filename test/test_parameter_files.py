@@ -40,7 +40,7 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
     common = data["/**"]["ros__parameters"]
     for cls, name in ((KinematicsNode, "wing_kinematics"), (AeroNode, "aero"),
                       (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics")):
-        values = {**common, **data[name]["ros__parameters"]}
+        values = {**common, **data[f"/**/{name}"]["ros__parameters"]}
         if cls is AeroNode:
             values.pop("steps_per_wingbeat")       # the aero node needs no time step
         node = cls(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
@@ -50,3 +50,19 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
                 assert node.get_parameter(key).value == value, (name, key)
         finally:
             node.destroy_node()
+
+
+@pytest.mark.parametrize("namespace", ["/insect", "/hf"])
+def test_file_sections_reach_the_nodes_in_any_namespace(ros_context, namespace):
+    """rcl applies a section "NAME" only to the node /NAME; the file's "/**/NAME" sections reach
+    the graph's nodes in whatever namespace they run (read back from a node given the file)."""
+    from insect_sim.nodes.kinematics_node import KinematicsNode
+    data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
+    node = KinematicsNode(context=ros_context, cli_args=[
+        "--ros-args", "-r", f"__ns:={namespace}", "--params-file", str(CONFIG / "hover.yaml")])
+    try:
+        assert node.get_namespace() == namespace
+        assert data["/**/wing_kinematics"]["ros__parameters"]["use_sim_time"] is True
+        assert node.get_parameter("use_sim_time").value is True     # rclpy's default: False
+    finally:
+        node.destroy_node()

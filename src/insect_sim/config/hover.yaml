@@ -3,19 +3,22 @@
 #   ros2 launch insect_sim hover.launch.py insect:=dronefly
 #   ros2 run insect_sim dynamics_node --ros-args --params-file config/hover.yaml -p insect:=dronefly
 # For your own insect, give the path of its YAML file (format: src/insect_aero/insect_aero/data/insects/).
+# The sections match a node of that name in any namespace ("/**/NAME": a plain "NAME" matches only
+# the root namespace, so a graph launched in /insect or /hf would run on code defaults).
 /**:
   ros__parameters:
     insect: hoverfly
     steps_per_wingbeat: 64
-wing_kinematics:
+/**/wing_kinematics:
   ros__parameters:
+    use_sim_time: true      # it reads /clock: its ROS clock is the simulated time
     load_mode: midpoint
     lead_steps: 2
     min_subscribers: 1
-aero:
+/**/aero:
   ros__parameters:
     min_subscribers: 1
-dynamics:
+/**/dynamics:
   ros__parameters:
     load_mode: midpoint
     max_steps: 0
@@ -26,7 +29,7 @@ dynamics:
     max_velocity_disturbance_nd: 0.05
     max_rate_disturbance_nd: 0.05
     max_pitch_disturbance_rad: 0.2
-stability_estimator:
+/**/stability_estimator:
   ros__parameters:
     method: stroboscopic
     convergence_tolerance: 0.01

@@ -119,3 +119,12 @@ def resolve_insects(selection: str) -> list:
     if selection in BUILTIN_INSECTS:
         return [(load_insect(selection), selection)]
     return [(load_insect(selection), None)]
+
+
+def namespace(text: str) -> str:
+    """argparse type: a ROS graph namespace (``/hf``; ``hf`` is taken as ``/hf``)."""
+    from insect_sim.graph.contract import check_namespace
+    try:
+        return check_namespace(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f'not a graph namespace: {error}') from None

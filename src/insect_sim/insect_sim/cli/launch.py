@@ -17,7 +17,9 @@ import sys
 import threading
 import time
 
-from insect_sim.cli.arguments import STEPS_PER_WINGBEAT, UsageError, check_output_file, finite_float, int_range, positive_float
+from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, check_output_file, finite_float, int_range, namespace,
+                                      positive_float)
+from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
 from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
 
 DEFAULT_SEGMENT_WINGBEATS = 40
@@ -35,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="size of each scripted step disturbance (U, U/c or rad)")
     parser.add_argument("--wingbeats", type=int_range(1), default=None,
                         help="total wingbeats to run (default: the four segments plus one)")
+    parser.add_argument("--namespace", type=namespace, default=DEFAULT_NAMESPACE, metavar="NS",
+                        help="ROS namespace of the graph's topics and services (default %(default)s); outside "
+                             "the default the graph has its own clock NS/clock and tf frames NS/...: several "
+                             "graphs run side by side on one domain")
     parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
     parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
@@ -81,7 +87,9 @@ MONITOR_NODE_NAME = "launcher_monitor"
 class Progress:
     """Follows /clock and the identified eigenmodes from this process (a small monitor node)."""
 
-    def __init__(self, steps_per_wingbeat: int, period_s: float, total_wingbeats: float, echo):
+    def __init__(self, steps_per_wingbeat: int, period_s: float, total_wingbeats: float, echo,
+                 graph_namespace: str = DEFAULT_NAMESPACE):
+        self.graph_namespace = graph_namespace
         self.spw, self.period_s, self.total, self.echo = steps_per_wingbeat, period_s, total_wingbeats, echo
         self.latest = None
         self.sim_time_s = 0.0
@@ -99,7 +107,8 @@ class Progress:
 
         from insect_msgs.msg import StabilityReport
         from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
-        node = rclpy.create_node(MONITOR_NODE_NAME, context=context)
+        node = rclpy.create_node(MONITOR_NODE_NAME, context=context, namespace=self.graph_namespace,
+                                 cli_args=["--ros-args", *namespace_ros_args(self.graph_namespace)])
         node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
         node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
         return node
@@ -132,7 +141,7 @@ class Progress:
 
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
-    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record,
+    out = {"insect": args.insect, "namespace": args.namespace, "exit_code": code, "message": result_message, "record": args.record,
            "diverged": code == 5}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
@@ -155,14 +164,18 @@ def run_single_process(args, script, max_steps) -> int:
 
     sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat)]
 
+    # the nodes' namespace and clock as the separate processes get them (``--ros-args`` rules)
+    graph = {"cli_args": ["--ros-args", *namespace_ros_args(args.namespace)]}
+
     def make():
-        nodes = [KinematicsNode(parameter_overrides=sim), AeroNode(parameter_overrides=sim[:1])]
+        nodes = [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True)], **graph),
+                 AeroNode(parameter_overrides=sim[:1], **graph)]
         if not args.no_estimator:
-            nodes.append(EstimatorNode(parameter_overrides=sim))
+            nodes.append(EstimatorNode(parameter_overrides=sim, **graph))
         dyn = [*sim, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
                Parameter("min_state_subscribers", value=1 + int(not args.no_estimator)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]
-        nodes.append(DynamicsNode(parameter_overrides=dyn))
+        nodes.append(DynamicsNode(parameter_overrides=dyn, **graph))
         return nodes
 
     started = time.monotonic()
@@ -181,14 +194,15 @@ def run(args: argparse.Namespace) -> int:
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
                         overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME)
+                        clock_monitor=MONITOR_NODE_NAME, namespace=args.namespace)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
-                        lambda line: print(line, file=sys.stderr, flush=True))
+                        lambda line: print(line, file=sys.stderr, flush=True), args.namespace)
     progress.start()
     started = time.monotonic()
     try:
-        result = Launcher(specs, echo=echo, stall_timeout_s=args.stall_timeout).run(timeout_s=args.timeout)
+        result = Launcher(specs, echo=echo, stall_timeout_s=args.stall_timeout,
+                          clock=clock_topic(args.namespace)).run(timeout_s=args.timeout)
     finally:
         progress.stop()
     elapsed = time.monotonic() - started

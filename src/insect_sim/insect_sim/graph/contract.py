@@ -11,20 +11,84 @@ from __future__ import annotations
 DEFAULT_INSECT = "hoverfly"
 DEFAULT_STEPS_PER_WINGBEAT = 64
 
-NAMESPACE = "/insect"
+#: the namespace of the graph when none is given (the launcher, the launch file, the tools)
+DEFAULT_NAMESPACE = "/insect"
+#: ROS simulated time: global in ROS (every use_sim_time node's time source reads /clock); a graph
+#: outside the default namespace has its own, remapped (:func:`clock_topic`)
 TOPIC_CLOCK = "/clock"
-TOPIC_KINEMATICS = f"{NAMESPACE}/wing_kinematics"
-TOPIC_LOADS = f"{NAMESPACE}/aero_loads"
-TOPIC_STATE = f"{NAMESPACE}/body_state"
-TOPIC_EVENTS = f"{NAMESPACE}/disturbance_events"
-TOPIC_ODOM = f"{NAMESPACE}/odom"
-TOPIC_WRENCH = f"{NAMESPACE}/aero_wrench"
+# the graph's own names are relative: a node resolves them in its namespace (``__ns``)
+TOPIC_KINEMATICS = "wing_kinematics"
+TOPIC_LOADS = "aero_loads"
+TOPIC_STATE = "body_state"
+TOPIC_EVENTS = "disturbance_events"
+TOPIC_ODOM = "odom"
+TOPIC_WRENCH = "aero_wrench"
 TOPIC_TF = "/tf"
 TOPIC_TF_STATIC = "/tf_static"
-TOPIC_IDENTIFIED = f"{NAMESPACE}/stability/identified"
-TOPIC_DERIVATIVE_MODES = f"{NAMESPACE}/stability/derivatives"
-SERVICE_INJECT = f"{NAMESPACE}/inject_disturbance"
-SERVICE_RESET = f"{NAMESPACE}/reset_to_trim"
+TOPIC_IDENTIFIED = "stability/identified"
+TOPIC_DERIVATIVE_MODES = "stability/derivatives"
+SERVICE_INJECT = "inject_disturbance"
+SERVICE_RESET = "reset_to_trim"
+#: longest namespace accepted (rmw's limit on a namespace, RMW_NAMESPACE_MAX_LENGTH, less room
+#: for the topic names below it)
+MAX_NAMESPACE_LENGTH = 200
+
+
+def check_namespace(text: str) -> str:
+    """A graph namespace, normalised to start with "/"; ValueError saying why it is not one.
+
+    The rules are ROS 2's for a namespace (rmw_validate_namespace): tokens of letters, digits
+    and "_" separated by single "/", no token starting with a digit, no trailing "/". The root
+    "/" is refused: the graph needs a namespace of its own (its clock and frames are named after it).
+    """
+    ns = str(text)
+    if not ns.startswith("/"):
+        ns = "/" + ns
+    if ns == "/":
+        raise ValueError(f"{text!r}: the root namespace is not a graph namespace (give e.g. /hf)")
+    if len(ns) > MAX_NAMESPACE_LENGTH:
+        raise ValueError(f"{text!r}: longer than {MAX_NAMESPACE_LENGTH} characters")
+    for token in ns[1:].split("/"):
+        if not token:
+            raise ValueError(f"{text!r}: empty name between '/' (or a trailing '/')")
+        if not all(c.isascii() and (c.isalnum() or c == "_") for c in token):
+            raise ValueError(f"{text!r}: only letters, digits, '_' and '/' are allowed")
+        if token[0].isdigit():
+            raise ValueError(f"{text!r}: a name must not start with a digit ({token!r})")
+    return ns
+
+
+def qualified(name: str, namespace: str = DEFAULT_NAMESPACE) -> str:
+    """The absolute name a node in ``namespace`` resolves the contract name ``name`` to
+    (absolute names stay as they are; no remapping)."""
+    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
+
+
+def _is_default(namespace: str) -> bool:
+    """The default namespace, or the root (a node started by hand without ``__ns``)."""
+    return namespace in (DEFAULT_NAMESPACE, "/")
+
+
+def clock_topic(namespace: str = DEFAULT_NAMESPACE) -> str:
+    """The graph's simulated-time topic: ``/clock`` in the default namespace (what ROS tools
+    read), ``<namespace>/clock`` in any other (so two graphs on one domain keep their own time)."""
+    return TOPIC_CLOCK if _is_default(namespace) else f"{namespace}/clock"
+
+
+def frame_prefix(namespace: str = DEFAULT_NAMESPACE) -> str:
+    """The tf frame prefix of the graph: none in the default namespace (``odom``, ``base_link``),
+    ``<namespace without the leading />/`` in any other (``hf/base_link``): /tf is global, and
+    two graphs publishing the same frames would make one tree with two parents for each."""
+    return "" if _is_default(namespace) else namespace[1:] + "/"
+
+
+def namespace_ros_args(namespace: str = DEFAULT_NAMESPACE) -> tuple[str, ...]:
+    """``--ros-args`` rules that put a node into the graph of ``namespace``: ``__ns`` and, outside
+    the default namespace, ``/clock`` remapped to the graph's clock (the node's use_sim_time time
+    source follows it too)."""
+    clock = clock_topic(namespace)
+    return ("-r", f"__ns:={namespace}", *(("-r", f"{TOPIC_CLOCK}:={clock}") if clock != TOPIC_CLOCK else ()))
+
 
 #: insect_msgs/WingState field -> insect_aero.kinematics.WingAngles attribute
 WING_STATE_FIELDS = (("stroke_rad", "stroke"), ("stroke_rate_rad_s", "stroke_rate"),

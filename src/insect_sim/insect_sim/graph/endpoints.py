@@ -9,13 +9,20 @@ from __future__ import annotations
 import time
 
 
-def parse_endpoint_list(entries, what: str) -> dict[str, tuple[str, ...]]:
-    """``["TOPIC=NODE", ...]`` (a string-array parameter) -> {topic: (node names)}."""
+def parse_endpoint_list(entries, what: str, resolve=None) -> dict[str, tuple[str, ...]]:
+    """``["TOPIC=NODE", ...]`` (a string-array parameter) -> {topic: (node names)}; with
+    ``resolve`` (a node's ``resolve_topic_name``) each topic as that node resolves it (relative
+    names in its namespace, remapping applied), so the keys are absolute names."""
     out: dict[str, list[str]] = {}
     for entry in entries:
         topic, sep, node = str(entry).partition("=")
-        if not sep or not topic.startswith("/") or not node:
-            raise ValueError(f"{what}: {entry!r} is not TOPIC=NODE (e.g. /clock=wing_kinematics)")
+        if not sep or not topic or not node:
+            raise ValueError(f"{what}: {entry!r} is not TOPIC=NODE (e.g. body_state=aero)")
+        if resolve is not None:
+            try:
+                topic = resolve(topic)
+            except Exception as error:   # rclpy's InvalidTopicNameException and kin
+                raise ValueError(f"{what}: {entry!r}: {' '.join(str(error).split())}") from None
         out.setdefault(topic, []).append(node)
     return {k: tuple(v) for k, v in out.items()}
 
@@ -56,13 +63,16 @@ def declare_required_subscribers(node, default) -> dict[str, tuple[str, ...]]:
     value = node.declare_parameter("required_subscribers", list(default), ParameterDescriptor(
         description="TOPIC=NODE: nodes whose subscriptions must be matched before the first publish",
         read_only=True)).value
-    return parse_endpoint_list(value, "required_subscribers")
+    from insect_sim.graph.process import parameter_value
+    with parameter_value("required_subscribers"):
+        return parse_endpoint_list(value, "required_subscribers", node.resolve_topic_name)
 
 
 def wait_for_named_subscribers(node, publishers: dict, required: dict, timeout_s: float) -> list[str]:
     """Wait (sleeping; the graph is discovered by the middleware's own threads) until each
-    publisher in ``publishers`` ({topic: publisher}) is matched with the ``required`` nodes'
-    subscriptions ({topic: names}); what is still missing after ``timeout_s`` (empty: all)."""
+    publisher in ``publishers`` (a list) is matched with the ``required`` nodes' subscriptions
+    ({absolute topic: names}); what is still missing after ``timeout_s`` (empty: all)."""
+    publishers = {pub.topic_name: pub for pub in publishers}
     deadline = time.monotonic() + timeout_s
     while True:
         missing = [why for topic, names in required.items()

@@ -4,7 +4,8 @@
     base_link -> <side>_wing_root      wing hinge, fixed (/tf_static)
     <side>_wing_root -> <side>_wing    stroke, deviation and pitch rotations (/tf)
 
-all published by the dynamics node, the body and both wings of a step in one TFMessage (two
+each frame id with the graph's ``frame_prefix`` in front (none in the default namespace, ``hf/`` for
+a graph in /hf: /tf is global, so two graphs keep two trees), all published by the dynamics node, the body and both wings of a step in one TFMessage (two
 publishers of /tf would interleave their messages of a step in an order that differs from run
 to run, and so would a recording).
 
@@ -36,12 +37,26 @@ _MIRROR_Y = np.array([1.0, -1.0, 1.0])
 _ZERO_ANGLES = WingAngles(*(np.zeros(1) for _ in range(10)))
 
 
-def wing_root_frame(side: str) -> str:
-    return f"{side}_wing_root"
+def wing_root_frame(side: str, prefix: str = "") -> str:
+    return f"{prefix}{side}_wing_root"
 
 
-def wing_frame(side: str) -> str:
-    return f"{side}_wing"
+def wing_frame(side: str, prefix: str = "") -> str:
+    return f"{prefix}{side}_wing"
+
+
+def check_frame_prefix(text: str) -> str:
+    """A tf frame prefix (the graph's ``frame_prefix`` parameter, as robot_state_publisher's):
+    empty, or names of letters, digits and "_" each followed by "/" (``hf/``); ValueError saying
+    why not (tf2 refuses frame ids that start with "/")."""
+    if text == "":
+        return text
+    if text.startswith("/") or not text.endswith("/"):
+        raise ValueError(f"{text!r}: a frame prefix ends with '/' and does not start with one (e.g. 'hf/')")
+    if any(not token or not all(c.isascii() and (c.isalnum() or c == "_") for c in token)
+           for token in text[:-1].split("/")):
+        raise ValueError(f"{text!r}: only letters, digits, '_' and single '/' are allowed")
+    return text
 
 
 def _stroke_plane_to_body(beta_rad: float) -> np.ndarray:

@@ -28,7 +28,8 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
-from insect_sim.graph.contract import DEFAULT_STEPS_PER_WINGBEAT
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT, TOPIC_CLOCK,
+                                       namespace_ros_args)
 from insect_stability.online_estimator import DEFAULT_METHOD
 
 EXIT_NODE_DIED = 1
@@ -92,8 +93,9 @@ class StepHeartbeat:
     """Monotonic time of the last ``/clock`` message, from a best-effort keep-last-1 reader in a
     thread of its own (a best-effort reader does not hold back the reliable lock-step writer)."""
 
-    def __init__(self, env: dict):
+    def __init__(self, env: dict, topic: str = TOPIC_CLOCK):
         self.env = env
+        self.topic = topic
         self.last_step_monotonic: float | None = None
         self.steps = 0
         self._stop = threading.Event()
@@ -119,7 +121,7 @@ class StepHeartbeat:
         try:
             node = rclpy.create_node("launcher_heartbeat", context=context)
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-            node.create_subscription(Clock, "/clock", self._on_clock, qos)
+            node.create_subscription(Clock, self.topic, self._on_clock, qos)
             executor = EventsExecutor(context=context)
             executor.add_node(node)
             while not self._stop.is_set():
@@ -133,8 +135,10 @@ class StepHeartbeat:
         self._thread.join(timeout=5.0)
 
 
-def node_command(module: str, params: dict, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
-    argv = [sys.executable, "-m", module, *extra, "--ros-args"]
+def node_command(module: str, params: dict, extra: tuple[str, ...] = (),
+                 namespace: str = DEFAULT_NAMESPACE) -> tuple[str, ...]:
+    """``python -m module [extra] --ros-args`` with the graph's namespace rules and ``params``."""
+    argv = [sys.executable, "-m", module, *extra, "--ros-args", *namespace_ros_args(namespace)]
     for key, value in params.items():
         argv.extend(ros_param(key, value))
     return tuple(argv)
@@ -160,12 +164,13 @@ class Launcher:
 
     def __init__(self, specs: list[NodeSpec], env: dict | None = None, echo=None,
                  stop_timeout_s: float = 10.0, stall_timeout_s: float | None = 30.0,
-                 startup_stall_s: float = 180.0):
+                 startup_stall_s: float = 180.0, clock: str = TOPIC_CLOCK):
         """``stall_timeout_s``: no /clock for this long (after the first; ``startup_stall_s``
         before it) from a running node that ends the run is reported and stops the graph
-        (None: no heartbeat). It is longer than the dynamics node's own step timeout, so a
+        (None: no heartbeat; ``clock``: the graph's clock topic). It is longer than the dynamics node's own step timeout, so a
         stalled aero or kinematics node is reported by the dynamics node first."""
         self.stall_timeout_s = stall_timeout_s
+        self.clock = clock
         self.startup_stall_s = startup_stall_s
         self.heartbeat: StepHeartbeat | None = None
         self.specs = list(specs)
@@ -243,7 +248,7 @@ class Launcher:
             self.start()
             # after the children: no middleware threads in this process while they fork
             if self.stall_timeout_s is not None and any(s.ends_run for s in self.specs):
-                self.heartbeat = StepHeartbeat(self.env).start()
+                self.heartbeat = StepHeartbeat(self.env, self.clock).start()
             message = ""
             code = 0
             while True:
@@ -354,8 +359,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
-                reset_on_divergence: bool = False, clock_monitor: str | None = None) -> list[NodeSpec]:
-    """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
+                reset_on_divergence: bool = False, clock_monitor: str | None = None,
+                namespace: str = DEFAULT_NAMESPACE) -> list[NodeSpec]:
+    """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder), every
+    node in ``namespace`` (a checked one, :func:`insect_sim.graph.contract.check_namespace`) with
+    the graph's clock and frame prefix; the recorder records that namespace.
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
     dynamics node waits for before step 0, e.g. a test or a user's monitor."""
@@ -364,21 +372,24 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     specs = []
     if record:
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
-                                           *(("--overwrite",) if overwrite else ()),
-                                           "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
+                                           *(("--overwrite",) if overwrite else ()), "--namespace", namespace,
+                                           "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}",
+                                           "-r", f"__ns:={namespace}"), stop_last=True))
     from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
-                                             "required_subscribers": [
-            f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]})))
+                                             "use_sim_time": True, "required_subscribers": [
+            f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]}, namespace=namespace)))
     specs.append(NodeSpec("aero", node_command(
         "insect_sim.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec, "required_subscribers": [
-            f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]})))
+            f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]},
+        namespace=namespace)))
     if estimator:
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_sim.nodes.estimator_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method})))
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method},
+            namespace=namespace)))
     dyn = {**sim, "max_steps": max_steps,
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
@@ -389,5 +400,6 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         dyn["step_timeout_s"] = step_timeout_s
     if script:
         dyn["disturbance_script"] = json.dumps(script)
-    specs.append(NodeSpec("dynamics", node_command("insect_sim.nodes.dynamics_node", dyn), ends_run=True))
+    specs.append(NodeSpec("dynamics", node_command("insect_sim.nodes.dynamics_node", dyn, namespace=namespace),
+                          ends_run=True))
     return specs

@@ -63,3 +63,16 @@ def declare_steps_per_wingbeat(node) -> int:
     return node.declare_parameter("steps_per_wingbeat", DEFAULT_STEPS_PER_WINGBEAT, ParameterDescriptor(
         description="lock-step steps per wingbeat", read_only=True,
         integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
+
+
+def declare_frame_prefix(node) -> str:
+    """Declare the read-only ``frame_prefix`` parameter (the prefix of every tf frame id the node
+    publishes); its default follows the node's namespace (:func:`insect_sim.graph.contract.frame_prefix`:
+    none in /insect, ``hf/`` in /hf), so ``-r __ns:=/hf`` alone keeps the graph's frames apart."""
+    from insect_sim.graph.contract import frame_prefix
+    from insect_sim.graph.frames import check_frame_prefix
+    value = node.declare_parameter("frame_prefix", frame_prefix(node.get_namespace()), ParameterDescriptor(
+        description="prefix of every tf frame id the node publishes (default: none in /insect, "
+                    "'<ns>/' in another namespace)", read_only=True)).value
+    with parameter_value("frame_prefix"):
+        return check_frame_prefix(value)

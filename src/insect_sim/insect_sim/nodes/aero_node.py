@@ -2,9 +2,9 @@
 
 A thin adapter over the two stages of :func:`insect_aero.blade_element.right_wing_loads`
 (``wing_geometry`` then ``wing_loads``, the same arithmetic as the in-process coupled scheme): messages are paired by ``step_index`` so arrival order does not
-matter. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``/insect/aero_wrench``
+matter. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``aero_wrench``
 (base_link, REP 103; the dynamics node steps with it), and the full breakdown (total, per wing,
-translational / rotational / added-mass parts, paper axes) on ``/insect/aero_loads``.
+translational / rotational / added-mass parts, paper axes) on ``aero_loads`` (relative names: in the node's namespace).
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOA
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
-from insect_sim.graph.sim_setup import declare_insect
+from insect_sim.graph.frames import FRAME_BASE
+from insect_sim.graph.sim_setup import declare_frame_prefix, declare_insect
 
 
 #: phases whose geometry is kept (a wingbeat has steps_per_wingbeat of them)
@@ -53,6 +54,7 @@ class AeroNode(Node):
     def __init__(self, **kwargs):
         super().__init__("aero", **kwargs)
         insect_name = declare_insect(self)
+        frame_prefix = declare_frame_prefix(self)
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
@@ -71,7 +73,7 @@ class AeroNode(Node):
         # small message; deserialising the full breakdown cost the dynamics node ~0.35 ms a step)
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
         self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = "base_link"
+        self._wrench.header.frame_id = frame_prefix + FRAME_BASE
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
         self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
@@ -97,8 +99,7 @@ class AeroNode(Node):
             # the dynamics node (and a recorder) on the wrench; only a recorder on the breakdown
             wait_for_subscribers(self, [(self._pub_wrench, self._min_subscribers),
                                         (self._pub, self._min_subscribers - 1)], timeout_s=30.0)
-            publishers = {TOPIC_WRENCH: self._pub_wrench, TOPIC_LOADS: self._pub}
-            for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, [self._pub_wrench, self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
             self._ready = True
         loads = self.compute(kin, state)

@@ -9,9 +9,11 @@ kinematics and aero publishers, are there: the named nodes' endpoints, not count
 instead of waiting forever, and ends a diverged run with one ERROR and exit code 5 (or, with
 ``reset_on_divergence``, puts the state back on the orbit and goes on; docs/node_graph.md).
 
-Services: ``/insect/inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
+Topic and service names are relative (resolved in the node's namespace, ``/insect`` when
+launched); ``/clock``, ``/tf`` and ``/tf_static`` are ROS's global names (docs/node_graph.md).
+Services: ``inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
 :mod:`insect_sim.dynamics.disturbance_requests`; a rejected call changes nothing and says why) and
-``/insect/reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step), both
+``reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step), both
 with the keep-all ``SERVICE_QOS``; each request is answered when received (accepted into the
 pending schedule or rejected: the limits hold for the sum pending at a step), and its
 DisturbanceEvent is published when it takes effect.
@@ -57,7 +59,7 @@ from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, ST
 from insect_sim.graph.frames import (FRAME_BASE, FRAME_ODOM, WING_SIDES, WingFlapCache, fill_transform, wing_frame,
                                      wing_root_frame, wing_root_pose)
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
-from insect_sim.graph.sim_setup import declare_simulation_parameters
+from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_parameters
 
 EXIT_DONE = 0
 EXIT_STALLED = 3
@@ -112,6 +114,7 @@ class DynamicsNode(Node):
         super().__init__("dynamics", **kwargs)
         self.setup = declare_simulation_parameters(self)
         s = self.setup
+        self._frame_prefix = declare_frame_prefix(self)
         self._max_steps = _int_param(self, "max_steps", 0, 0, 2**62, "stop after this many steps (0: run until stopped)")
         self._timeout_s = _float_param(self, "step_timeout_s", STEP_TIMEOUT_S, 0.1, 3600.0,
                                        "wall time to wait for the loads of a step before reporting the aero node")
@@ -143,12 +146,12 @@ class DynamicsNode(Node):
             self._required_subs = parse_endpoint_list(self.declare_parameter(
                 "required_subscribers", list(DEFAULT_REQUIRED_SUBSCRIBERS), ParameterDescriptor(
                     description="TOPIC=NODE: nodes whose subscriptions must be matched before step 0",
-                    read_only=True)).value, "required_subscribers")
+                    read_only=True)).value, "required_subscribers", self.resolve_topic_name)
         with parameter_value("required_publishers"):
             self._required_pubs = parse_endpoint_list(self.declare_parameter(
                 "required_publishers", list(DEFAULT_REQUIRED_PUBLISHERS), ParameterDescriptor(
                     description="TOPIC=NODE: nodes whose publishers must be matched before step 0",
-                    read_only=True)).value, "required_publishers")
+                    read_only=True)).value, "required_publishers", self.resolve_topic_name)
         script = self.declare_parameter("disturbance_script", "", ParameterDescriptor(
             description='JSON list of {"at_step": k, "values": {"du_nd": 0.01, ...}, "description": ""}',
             read_only=True)).value
@@ -253,18 +256,17 @@ class DynamicsNode(Node):
     # ---------------------------------------------------------------- stepping
     def missing_endpoints(self) -> list[str]:
         """What the graph still lacks before stepping can start (empty when matched)."""
+        wrench, kinematics = self._sub_wrench.topic_name, self.resolve_topic_name(TOPIC_KINEMATICS)
         checks = (
-            (f"subscribers of {TOPIC_STATE}", self._pub_state.get_subscription_count(), self._min_state_subs),
-            (f"subscribers of {TOPIC_CLOCK}", self._pub_clock.get_subscription_count(), self._min_clock_subs),
-            (f"subscribers of {TOPIC_EVENTS}", self._pub_events.get_subscription_count(), self._min_other_subs),
-            (f"subscribers of {TOPIC_ODOM}", self._pub_odom.get_subscription_count(), self._min_recorders),
-            (f"subscribers of {TOPIC_TF}", self._pub_tf.get_subscription_count(), self._min_recorders),
-            (f"publishers of {TOPIC_WRENCH}", self.count_publishers(TOPIC_WRENCH), 1),
-            (f"publishers of {TOPIC_KINEMATICS}", self.count_publishers(TOPIC_KINEMATICS), 1),
-        )
-        missing = [f"{label}: {have}/{need}" for label, have, need in checks if have < need]
-        ours = {TOPIC_STATE: self._pub_state, TOPIC_CLOCK: self._pub_clock, TOPIC_EVENTS: self._pub_events,
-                TOPIC_ODOM: self._pub_odom, TOPIC_TF: self._pub_tf}
+            (self._pub_state, self._min_state_subs), (self._pub_clock, self._min_clock_subs),
+            (self._pub_events, self._min_other_subs), (self._pub_odom, self._min_recorders),
+            (self._pub_tf, self._min_recorders))
+        missing = [f"subscribers of {pub.topic_name}: {pub.get_subscription_count()}/{need}"
+                   for pub, need in checks if pub.get_subscription_count() < need]
+        missing += [f"publishers of {topic}: {have}/1" for topic in (wrench, kinematics)
+                    if (have := self.count_publishers(topic)) < 1]
+        ours = {pub.topic_name: pub for pub in (self._pub_state, self._pub_clock, self._pub_events,
+                                                self._pub_odom, self._pub_tf)}
         for topic, names in self._required_subs.items():
             if topic in ours:
                 why = unmatched_endpoints(self, topic, ours[topic], names, "subscribers")
@@ -273,7 +275,7 @@ class DynamicsNode(Node):
             if why:
                 missing.append(why)
         for topic, names in self._required_pubs.items():
-            if topic == TOPIC_WRENCH:
+            if topic == wrench:
                 why = unmatched_endpoints(self, topic, self._sub_wrench, names, "publishers")
             elif not (present := {i.node_name for i in self.get_publishers_info_by_topic(topic)}) >= set(names):
                 why = f"publishers of {topic}: no endpoint of {', '.join(sorted(set(names) - present))} yet"
@@ -333,13 +335,13 @@ class DynamicsNode(Node):
     def _publish_standard(self, stamp, y) -> None:
         odom = Odometry()
         odom.header.stamp = stamp
-        odom.header.frame_id = FRAME_ODOM
-        odom.child_frame_id = FRAME_BASE
+        odom.header.frame_id = self._frame_prefix + FRAME_ODOM
+        odom.child_frame_id = self._frame_prefix + FRAME_BASE
         fill_odometry(odom, y)
         self._pub_odom.publish(odom)
         tf = TransformStamped()
         tf.header = odom.header
-        tf.child_frame_id = FRAME_BASE
+        tf.child_frame_id = odom.child_frame_id
         tf.transform.translation.x = odom.pose.pose.position.x
         tf.transform.translation.z = odom.pose.pose.position.z
         tf.transform.rotation = odom.pose.pose.orientation
@@ -347,8 +349,8 @@ class DynamicsNode(Node):
         for side, q in self._flap.quaternions(self._k).items():
             wing = TransformStamped()
             wing.header.stamp = stamp
-            wing.header.frame_id = wing_root_frame(side)
-            wing.child_frame_id = wing_frame(side)
+            wing.header.frame_id = wing_root_frame(side, self._frame_prefix)
+            wing.child_frame_id = wing_frame(side, self._frame_prefix)
             r = wing.transform.rotation
             r.x, r.y, r.z, r.w = q
             transforms.append(wing)
@@ -359,7 +361,8 @@ class DynamicsNode(Node):
         msg = TFMessage()
         for side in WING_SIDES:
             tf = TransformStamped()
-            fill_transform(tf, FRAME_BASE, wing_root_frame(side), *wing_root_pose(self.setup.insect, side),
+            fill_transform(tf, self._frame_prefix + FRAME_BASE, wing_root_frame(side, self._frame_prefix),
+                           *wing_root_pose(self.setup.insect, side),
                            stamp_from_seconds(0.0))
             msg.transforms.append(tf)
         self._pub_tf_static.publish(msg)
@@ -419,8 +422,9 @@ class DynamicsNode(Node):
         if self._started and not self.finished.done() and time.monotonic() - self._last_progress > self._timeout_s:
             self.get_logger().error(
                 f"no aerodynamic loads for step {self._k} within {self._timeout_s} s: the aero or kinematics "
-                f"node stopped answering (publishers on {TOPIC_WRENCH}: {self.count_publishers(TOPIC_WRENCH)}, "
-                f"on {TOPIC_KINEMATICS}: {self.count_publishers(TOPIC_KINEMATICS)})")
+                f"node stopped answering (publishers on {self._sub_wrench.topic_name}: "
+                f"{self.count_publishers(self._sub_wrench.topic_name)}, on {self.resolve_topic_name(TOPIC_KINEMATICS)}: "
+                f"{self.count_publishers(self.resolve_topic_name(TOPIC_KINEMATICS))})")
             self._finish(EXIT_STALLED)
 
     def on_shutdown(self, signalled: bool = False) -> None:

@@ -1,10 +1,10 @@
 """Stability estimator node: identifies A online from the body-state stream and the disturbance
 events, and publishes the eigenmodes whenever the estimate updates (once per wingbeat after
-enough data) on ``/insect/stability/identified``, with the fit quality and a converged flag.
+enough data) on ``stability/identified``, with the fit quality and a converged flag.
 A body state with status "diverged" (the dynamics node's last, when the run diverged) ends
 the estimate: the last report is republished with ``converged`` false, and no later one is
 converged. The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
-code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
+code as ``insect-hover analyze``) go to ``stability/derivatives`` (latched; relative names, in the node's namespace).
 
 A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
 :func:`insect_stability.linear_model.analyse_matrix`.

@@ -1,5 +1,5 @@
 """Wing kinematics node: publishes the prescribed wing angles, rates and accelerations of every
-step on ``/insect/wing_kinematics``.
+step on ``wing_kinematics`` (relative: in the node's namespace, ``/insect`` when launched).
 
 The motion is prescribed (it does not depend on the body state), so the node runs ``lead_steps``
 ahead of the simulated clock: when ``/clock`` reaches step k it publishes every step up to
@@ -86,9 +86,9 @@ class KinematicsNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
-            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
+            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {self._pub.topic_name}")
         if self._next_step == 0:
-            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, [self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))

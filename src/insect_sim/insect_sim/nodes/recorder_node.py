@@ -19,6 +19,10 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
   exit 0. Started by the launcher, it gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG). After SIGKILL the completed chunks are in the file (flushed
   after each chunk); see docs/recording.md, "Recovery".
 
+``--namespace NS`` records one graph: the topics under NS, its clock (``/clock`` for the
+default namespace ``/insect``, ``NS/clock`` for another) and the global ``/tf``, ``/tf_static``
+(each graph's frames carry its own prefix); without it, every namespace.
+
 It prints ``recorder: recording FILE`` once it is ready, and ``recorder: subscribed TOPIC
 (TYPE)`` for each topic, so a launcher can wait for it before starting a lock-step run.
 """
@@ -31,8 +35,8 @@ import sys
 import time
 from dataclasses import dataclass
 
-from insect_sim.cli.arguments import int_range, positive_float
-from insect_sim.graph.contract import TOPIC_CLOCK
+from insect_sim.cli.arguments import int_range, namespace, positive_float
+from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_TF, TOPIC_TF_STATIC, clock_topic
 from insect_sim.graph.process import NodeSession, StopFlag
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
@@ -50,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', default=None,
                         help='record only these topics (default: every topic, also those '
                              'that appear later)')
+    parser.add_argument('--namespace', type=namespace, default=None, metavar='NS',
+                        help='record only the graph in this namespace (its topics, its clock, '
+                             '/tf and /tf_static; default: every namespace)')
     parser.add_argument('--exclude', nargs='+', metavar='TOPIC', default=[],
                         help=f'topics not to record (always left out: '
                              f'{", ".join(DEFAULT_EXCLUDE)}, unless given in --topics)')
@@ -138,8 +145,16 @@ _UNPACK_STAMP = {'<': struct.Struct('<iI').unpack_from, '>': struct.Struct('>iI'
 _UNPACK_COUNT = {'<': struct.Struct('<I').unpack_from, '>': struct.Struct('>I').unpack_from}
 
 
+def in_graph(topic: str, graph_namespace: str | None) -> bool:
+    """Whether ``topic`` belongs to the graph in ``graph_namespace`` (None: every graph)."""
+    if graph_namespace is None:
+        return True
+    return (topic.startswith(graph_namespace + '/') or topic == clock_topic(graph_namespace)
+            or topic in (TOPIC_TF, TOPIC_TF_STATIC))
+
+
 def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, discovery_period_s,
-               log):
+               log, graph_namespace=None):
     from rclpy.node import Node
 
     class RecorderNode(Node):
@@ -151,6 +166,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             self.topics: dict[str, _Topic] = {}
             self.skipped: set[str] = set()
             self.clock_ns: int | None = None
+            #: the clock whose latest value stamps messages without a header
+            self.clock_topic = TOPIC_CLOCK if graph_namespace is None else clock_topic(graph_namespace)
             self.last_message_monotonic = time.monotonic()
             self._only = set(only_topics) if only_topics else None
             self._exclude = set(exclude) | (set(DEFAULT_EXCLUDE) - (self._only or set()))
@@ -158,6 +175,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             self.timer = self.create_timer(discovery_period_s, self.discover)
 
         def wanted(self, topic: str) -> bool:
+            if not in_graph(topic, graph_namespace):
+                return False
             if self._only is not None:
                 return topic in self._only and topic not in set(exclude)
             return topic not in self._exclude
@@ -193,7 +212,7 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             writer.add_topic(topic, type_name, definition, profiles_to_yaml(offered), extra)
             entry = _Topic(topic, type_name, stamp_at_start, stamp_in_element)
             self.topics[topic] = entry
-            callback = self.on_clock if topic == TOPIC_CLOCK else self._on_message(entry)
+            callback = self.on_clock if topic == self.clock_topic else self._on_message(entry)
             self.create_subscription(cls, topic, callback, rclpy_qos(recording_qos(offered)),
                                      raw=True)
             log(f'recorder: subscribed {topic} ({type_name})')
@@ -218,8 +237,8 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             if now is not None:
                 self.clock_ns = now
             log_time = self.clock_ns or 0
-            self.writer.write(TOPIC_CLOCK, data, log_time, log_time)
-            self.topics[TOPIC_CLOCK].count += 1
+            self.writer.write(self.clock_topic, data, log_time, log_time)
+            self.topics[self.clock_topic].count += 1
             self.last_message_monotonic = time.monotonic()
 
     return RecorderNode()
@@ -229,7 +248,7 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
            chunk_size: int = bag_io.DEFAULT_CHUNK_SIZE, compression: str | None = None,
            discovery_period_s: float = DEFAULT_DISCOVERY_PERIOD_S, quiet: bool = False,
            ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
-           max_drain_s: float = 0.25) -> int:
+           max_drain_s: float = 0.25, graph_namespace: str | None = None) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
     event); returns the exit code.
 
@@ -262,7 +281,7 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
     try:
         session = NodeSession(lambda context: _make_node(
             writer, context=context, only_topics=only_topics, exclude=exclude,
-            discovery_period_s=discovery_period_s, log=log), ros_args)
+            discovery_period_s=discovery_period_s, log=log, graph_namespace=graph_namespace), ros_args)
         node, context, executor = session.node, session.context, session.executor
         log(f'recorder: recording {output} (compression {writer.compression.name.lower()}, '
             f'chunks of {chunk_size} bytes)')
@@ -293,7 +312,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     return record(args.output, overwrite=args.overwrite, only_topics=args.topics,
                   exclude=args.exclude, chunk_size=args.chunk_size,
                   compression=args.compression, discovery_period_s=args.discovery_period,
-                  quiet=args.quiet, ros_args=ros_args)
+                  quiet=args.quiet, ros_args=ros_args, graph_namespace=args.namespace)
 
 
 def main(argv: list[str] | None = None) -> int:
