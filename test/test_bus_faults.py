@@ -21,7 +21,7 @@ import signal
 import threading
 
 
-from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
+from insect_sim.graph.contract import (qualified, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_EVENTS, TOPIC_KINEMATICS,
                                        TOPIC_LOADS, TOPIC_STATE)
 from insect_sim.graph.launcher import Launcher, hover_graph
 
@@ -65,7 +65,7 @@ def _finalised(path) -> bool:
             return False
 
 
-def _bag_steps(path, topic=TOPIC_STATE):
+def _bag_steps(path, topic=qualified(TOPIC_STATE)):
     from mcap_ros2.reader import read_ros2_messages
     return [m.ros_msg.step_index for m in read_ros2_messages(str(path), topics=[topic])]
 
@@ -153,7 +153,7 @@ def test_another_subscriber_does_not_start_the_run_before_the_launchers_recorder
     launch = child_process(*LAUNCH, "--no-disturbances", "--wingbeats", "3", "--record", str(bag))
     assert launch.wait(180) == 0, launch.output()
     assert _bag_steps(bag) == list(range(3 * SPW + 1))
-    for topic in (TOPIC_KINEMATICS, TOPIC_LOADS):
+    for topic in (qualified(TOPIC_KINEMATICS), qualified(TOPIC_LOADS)):
         assert _bag_steps(bag, topic)[:2] == [0, 1], topic
 
 
@@ -169,10 +169,10 @@ class _Probe:
         from insect_msgs.srv import InjectDisturbance
         self.node = rclpy.create_node("test_fault_probe", context=context)
         self.events, self.last_step = [], -1
-        self.node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, self.events.append, LOCKSTEP_QOS)
-        self.node.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
-        self.reset = self.node.create_client(Trigger, SERVICE_RESET, qos_profile=SERVICE_QOS)
-        self.inject = self.node.create_client(InjectDisturbance, SERVICE_INJECT, qos_profile=SERVICE_QOS)
+        self.node.create_subscription(DisturbanceEvent, qualified(TOPIC_EVENTS), self.events.append, LOCKSTEP_QOS)
+        self.node.create_subscription(BodyState, qualified(TOPIC_STATE), self._on_state, LOCKSTEP_QOS)
+        self.reset = self.node.create_client(Trigger, qualified(SERVICE_RESET), qos_profile=SERVICE_QOS)
+        self.inject = self.node.create_client(InjectDisturbance, qualified(SERVICE_INJECT), qos_profile=SERVICE_QOS)
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()

@@ -21,14 +21,10 @@ import time
 
 import numpy as np
 
-from insect_aero.kinematics import wing_angles
-from insect_sim.graph.contract import (LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
+from insect_sim.graph.contract import (qualified, LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
                                      TOPIC_STATE)
-from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
-from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, apply_request, parse_request
 from insect_sim.graph.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph, ros_param
-from insect_sim.graph.sim_setup import build_setup
-from insect_sim.dynamics.orbit import find_periodic_orbit
+from support.reference import in_process_states
 
 SPW = 32
 #: a hang guard, never a speed requirement: this long without progress is a hang
@@ -59,10 +55,10 @@ class BusProbe:
         self.states = {}
         self.reports = []
         self.sim_time_s = 0.0
-        self.node.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
-        self.node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self.reports.append, LOCKSTEP_QOS)
+        self.node.create_subscription(BodyState, qualified(TOPIC_STATE), self._on_state, LOCKSTEP_QOS)
+        self.node.create_subscription(StabilityReport, qualified(TOPIC_IDENTIFIED), self.reports.append, LOCKSTEP_QOS)
         self.node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
-        self.client = self.node.create_client(InjectDisturbance, SERVICE_INJECT)
+        self.client = self.node.create_client(InjectDisturbance, qualified(SERVICE_INJECT))
         self._srv_type = InjectDisturbance
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
@@ -124,28 +120,6 @@ def _join(thread, box, what):
     return box["result"]
 
 
-def _in_process_reference(steps, script):
-    """The same run in-process: the library calls of the three nodes, same disturbances."""
-    setup = build_setup("hoverfly", SPW, "midpoint")
-    system = setup.system
-    orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
-    limits = DisturbanceLimits()
-    due = {e["at_step"]: parse_request(list(e["values"]), list(e["values"].values()), limits, system,
-                                       e["at_step"] * system.dt_s) for e in script}
-    y = np.array(orbit.samples[0], dtype=float)
-    out = []
-    dt = system.dt_s
-    for k in range(steps + 1):
-        if k in due:
-            y = apply_request(system, y, k * dt, due[k], orbit.samples[k % SPW])
-        out.append(y.copy())
-        if k == steps:
-            break
-        angles = wing_angles(system.kinematics, kinematics_time_s(system, k, "midpoint"))
-        y = advance(system, y, aero_sample(system, angles, y, breakdown=False), k * dt, dt)
-    return np.array(out)
-
-
 def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_context):
     steps = 50 * SPW     # the unstable mode grows ~6 % a wingbeat: stay in the linear range
     script = [{"at_step": 2 * SPW, "values": {"du_nd": 0.004, "dtheta_rad": 0.003}}]
@@ -183,7 +157,7 @@ def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_contex
     assert sorted(probe.states) == list(range(steps + 1)), "a body state was dropped"
     bus = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
                     for _, m in sorted(probe.states.items())])
-    ref = _in_process_reference(steps, script)
+    ref = in_process_states("hoverfly", SPW, steps, script)
     scale = np.max(np.abs(ref), axis=0)
     # identical arithmetic on identical floats: the only room is none; 1e-12 is the issue's bound
     assert np.max(np.abs(bus - ref) / scale) < 1e-12
@@ -193,7 +167,7 @@ def _bag_states(path):
     from mcap_ros2.reader import read_ros2_messages
     return [(m.ros_msg.step_index, m.ros_msg.u_m_s, m.ros_msg.w_m_s, m.ros_msg.q_rad_s, m.ros_msg.theta_rad,
              m.ros_msg.x_m, m.ros_msg.z_m, m.log_time_ns)
-            for m in read_ros2_messages(str(path), topics=[TOPIC_STATE])]
+            for m in read_ros2_messages(str(path), topics=[qualified(TOPIC_STATE)])]
 
 
 def _bag_payloads(path):
@@ -226,7 +200,7 @@ def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
     assert runs[0] == runs[1]
     first, second = payloads
     assert sorted(first) == sorted(second)
-    assert len(first[TOPIC_IDENTIFIED]) >= 5, {t: len(m) for t, m in first.items()}
+    assert len(first[qualified(TOPIC_IDENTIFIED)]) >= 5, {t: len(m) for t, m in first.items()}
     differing = {}
     for topic in first:
         a, b = first[topic], second[topic]

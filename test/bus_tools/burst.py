@@ -22,7 +22,7 @@ def _client(args) -> int:
     import rclpy
     from rclpy.experimental import EventsExecutor
 
-    from insect_sim.graph.contract import SERVICE_INJECT, SERVICE_QOS
+    from insect_sim.graph.contract import qualified, SERVICE_INJECT, SERVICE_QOS
     from insect_msgs.srv import InjectDisturbance
     names, values = [], []
     for part in args.values.split(","):
@@ -32,7 +32,7 @@ def _client(args) -> int:
     rclpy.init()
     node = rclpy.create_node(args.name)
     kwargs = {} if args.default_qos else {"qos_profile": SERVICE_QOS}
-    client = node.create_client(InjectDisturbance, SERVICE_INJECT, **kwargs)
+    client = node.create_client(InjectDisturbance, qualified(SERVICE_INJECT), **kwargs)
     executor = EventsExecutor()
     executor.add_node(node)
     if not client.wait_for_service(timeout_sec=60.0):
@@ -40,10 +40,10 @@ def _client(args) -> int:
         return 1
     print("ready", flush=True)
     if args.start_after_step:
-        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_STATE
+        from insect_sim.graph.contract import qualified, LOCKSTEP_QOS, TOPIC_STATE
         from insect_msgs.msg import BodyState
         seen = []
-        node.create_subscription(BodyState, TOPIC_STATE, lambda m: seen.append(m.step_index), LOCKSTEP_QOS)
+        node.create_subscription(BodyState, qualified(TOPIC_STATE), lambda m: seen.append(m.step_index), LOCKSTEP_QOS)
         while not seen or seen[-1] < args.start_after_step:
             executor.spin_once(timeout_sec=0.05)
     futures = [client.call_async(InjectDisturbance.Request(names=names, values=values, at_step=args.at_step,
@@ -68,7 +68,7 @@ def _events(args) -> int:
     import rclpy
     from rclpy.experimental import EventsExecutor
 
-    from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_EVENTS, TOPIC_STATE
+    from insect_sim.graph.contract import qualified, LOCKSTEP_QOS, TOPIC_EVENTS, TOPIC_STATE
     from insect_msgs.msg import BodyState, DisturbanceEvent
     rclpy.init()
     node = rclpy.create_node("burst_events")
@@ -79,8 +79,8 @@ def _events(args) -> int:
 
     def on_state(msg):
         last[0] = msg.step_index
-    subs = [node.create_subscription(DisturbanceEvent, TOPIC_EVENTS, on_event, LOCKSTEP_QOS),
-            node.create_subscription(BodyState, TOPIC_STATE, on_state, LOCKSTEP_QOS)]
+    subs = [node.create_subscription(DisturbanceEvent, qualified(TOPIC_EVENTS), on_event, LOCKSTEP_QOS),
+            node.create_subscription(BodyState, qualified(TOPIC_STATE), on_state, LOCKSTEP_QOS)]
     executor = EventsExecutor()
     executor.add_node(node)
     # ready only once matched with the dynamics node's writers: no event can pass by unseen

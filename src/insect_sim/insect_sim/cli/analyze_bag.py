@@ -1,7 +1,7 @@
 """`insect-hover analyze-bag`: offline analysis of a recorded run, without a bus.
 
     insect-hover analyze-bag RUN.mcap [--json] [--out DIR] [--insect NAME|PATH.yaml]
-                             [--steps-per-wingbeat N] [--state-topic T] [--events-topic T]
+                             [--steps-per-wingbeat N] [--namespace NS] [--state-topic T] [--events-topic T]
                              [--identified-topic T] [--derivatives-topic T] [--recover]
 
 Reads the bag (validated completely first: :func:`insect_sim.recording.bag_io.open_bag`),
@@ -13,6 +13,9 @@ whether the offline estimate equals the live one recorded in the bag.
 
 The insect comes from the bag (``StabilityReport.insect`` on the derivatives/identified topics)
 unless ``--insect`` overrides it; the steps per wingbeat from the body states' wingbeat index.
+The topics are the graph's in its namespace: ``--namespace NS``, or the one namespace of the bag
+with a ``body_state`` topic (a bag of several graphs needs ``--namespace``); a ``--*-topic``
+option names a topic outright.
 
 Output: tables on stdout (``--json``: one JSON object instead); with ``--out DIR``:
 ``DIR/bag_analysis.json``, ``DIR/responses_segment_K.png``, ``DIR/eigenvalues.png``,
@@ -33,8 +36,9 @@ import json
 import sys
 from pathlib import Path
 
-from insect_sim.cli.arguments import check_output_dir, int_range
-from insect_sim.graph.contract import TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE
+from insect_sim.cli.arguments import check_output_dir, int_range, namespace
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED,
+                                       TOPIC_STATE, qualified)
 
 PROG = "insect-hover analyze-bag"
 
@@ -62,10 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override the insect named in the bag (built-in name or YAML file)")
     parser.add_argument("--steps-per-wingbeat", type=int_range(2), default=None,
                         help="override the steps per wingbeat inferred from the body states")
-    parser.add_argument("--state-topic", default=TOPIC_STATE, help=f"(default {TOPIC_STATE})")
-    parser.add_argument("--events-topic", default=TOPIC_EVENTS, help=f"(default {TOPIC_EVENTS})")
-    parser.add_argument("--identified-topic", default=TOPIC_IDENTIFIED, help=f"(default {TOPIC_IDENTIFIED})")
-    parser.add_argument("--derivatives-topic", default=TOPIC_DERIVATIVE_MODES, help=f"(default {TOPIC_DERIVATIVE_MODES})")
+    parser.add_argument("--namespace", type=namespace, default=None, metavar="NS",
+                        help="the graph's namespace in the bag (default: the bag's one namespace with a "
+                             f"{TOPIC_STATE} topic, else {DEFAULT_NAMESPACE})")
+    parser.add_argument("--state-topic", default=None, help=f"(default NS/{TOPIC_STATE})")
+    parser.add_argument("--events-topic", default=None, help=f"(default NS/{TOPIC_EVENTS})")
+    parser.add_argument("--identified-topic", default=None, help=f"(default NS/{TOPIC_IDENTIFIED})")
+    parser.add_argument("--derivatives-topic", default=None, help=f"(default NS/{TOPIC_DERIVATIVE_MODES})")
     parser.add_argument("--recover", action="store_true",
                         help="read the complete chunks of an unfinalised (truncated) bag")
     parser.add_argument("--no-plots", action="store_true", help="with --out: write the JSON only")
@@ -73,9 +80,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 # ------------------------------------------------------------------------------ reading
 
-def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, identified_topic=TOPIC_IDENTIFIED,
-                 derivatives_topic=TOPIC_DERIVATIVE_MODES, allow_unfinalised: bool = False):
-    """Open and validate the bag, decode its four streams; :class:`BagStreams`.
+def graph_namespace(bag, given: str | None) -> str:
+    """The namespace whose topics are read: ``given``, else the bag's one namespace with a
+    BodyState ``body_state`` topic (none: the default, whose missing topic is then reported)."""
+    from insect_sim.recording.bag_io import BagError
+    if given is not None:
+        return given
+    suffix = "/" + TOPIC_STATE
+    found = sorted(t[:-len(suffix)] for t, info in bag.topics.items()
+                   if t.endswith(suffix) and info.type_name == TYPES["state"] and t != suffix)
+    if len(found) > 1:
+        raise BagError(f"{bag.path}: the bag holds the graphs of several namespaces ({', '.join(found)}): "
+                       "give --namespace")
+    return found[0] if found else DEFAULT_NAMESPACE
+
+
+def read_streams(path, state_topic=None, events_topic=None, identified_topic=None,
+                 derivatives_topic=None, allow_unfinalised: bool = False, namespace: str | None = None):
+    """Open and validate the bag, decode its four streams; :class:`BagStreams`. A topic left
+    None is the graph's in ``namespace`` (:func:`graph_namespace`).
 
     Raises :class:`insect_sim.recording.bag_io.BagError` for a bad file, a missing required
     topic (the message lists the bag's topics) or a topic of the wrong type."""
@@ -90,12 +113,17 @@ def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, ident
     from insect_sim.recording.bag_io import BagError, open_bag
 
     bag = open_bag(path, allow_unfinalised=allow_unfinalised)
+    ns = graph_namespace(bag, namespace)
+    state_topic = state_topic or qualified(TOPIC_STATE, ns)
+    events_topic = events_topic or qualified(TOPIC_EVENTS, ns)
     bag.check_topics([state_topic, events_topic])
     wanted = {"state": state_topic, "events": events_topic}
-    for role, topic in (("identified", identified_topic), ("derivatives", derivatives_topic)):
+    for role, given, name in (("identified", identified_topic, TOPIC_IDENTIFIED),
+                              ("derivatives", derivatives_topic, TOPIC_DERIVATIVE_MODES)):
+        topic = given or qualified(name, ns)
         if topic in bag.topics:
             wanted[role] = topic
-        elif topic not in (TOPIC_IDENTIFIED, TOPIC_DERIVATIVE_MODES):   # named explicitly: must exist
+        elif given:                        # named explicitly: must exist
             bag.check_topics([topic])
     decoders, role_of = {}, {}
     for role, topic in wanted.items():
@@ -195,7 +223,7 @@ def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=F
         name = streams.insect_name
         if not name:
             raise InsectParameterError(f"{path}: the bag names no insect (no StabilityReport on "
-                                       f"{TOPIC_DERIVATIVE_MODES} or {TOPIC_IDENTIFIED}): give --insect")
+                                       f"NS/{TOPIC_DERIVATIVE_MODES} or NS/{TOPIC_IDENTIFIED}): give --insect")
         try:
             params = load_insect(name)
         except InsectParameterError as exc:
@@ -232,7 +260,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         check_output_dir(args.out, "--out", files=OUTPUT_FILES, force=args.force)
     topics = dict(state_topic=args.state_topic, events_topic=args.events_topic,
-                  identified_topic=args.identified_topic, derivatives_topic=args.derivatives_topic)
+                  identified_topic=args.identified_topic, derivatives_topic=args.derivatives_topic,
+                  namespace=args.namespace)
     try:
         result, note = analyse_path(args.bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat,
                                     allow_unfinalised=args.recover, **topics)

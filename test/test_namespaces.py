@@ -1,0 +1,125 @@
+"""Namespaces on a real Fast DDS bus: two graphs on one domain, side by side, no cross-talk.
+
+A hoverfly graph in /hf and a hawkmoth graph in /hm run at the same time in one ROS domain, each
+started by the launcher (``hover_graph(namespace=...)``) and recorded by its own recorder
+(``--namespace``), while a third recorder records every namespace. No cross-talk means: each
+graph's recorded body states are exactly its own insect's in-process run (1e-12, the bound of
+test_node_graph; a single foreign BodyState or wrench would break the lock-step or the values),
+no node logged a foreign step ("loads of step N received at step M"), each bag holds its own
+namespace's topics and clock only, each graph's frames carry its own prefix, and each estimator
+reports its own insect. Every wait ends on an event; the deadlines are hang guards.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+
+import numpy as np
+import pytest
+
+from insect_sim.graph.contract import (TOPIC_DERIVATIVE_MODES, TOPIC_STATE, check_namespace, clock_topic,
+                                       frame_prefix, qualified)
+from insect_sim.graph.launcher import Launcher, hover_graph, ros_param
+from support.reference import in_process_states
+
+SPW = 16
+WINGBEATS = 6
+HANG_GUARD_S = 600.0
+GRAPHS = {"/hf": "hoverfly", "/hm": "hawkmoth"}
+
+
+def _graph(insect, namespace, record, script):
+    specs = hover_graph(insect, SPW, WINGBEATS * SPW, script, record=record, namespace=namespace,
+                        step_timeout_s=HANG_GUARD_S)
+    guards = (*ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("shutdown_ack_timeout_s", HANG_GUARD_S))
+    return [dataclasses.replace(s, argv=s.argv + guards) if s.name == "dynamics" else s for s in specs]
+
+
+def _bag_messages(path):
+    """topic -> [decoded messages] in file order."""
+    from mcap_ros2.reader import read_ros2_messages
+    out: dict[str, list] = {}
+    for m in read_ros2_messages(str(path)):
+        out.setdefault(m.channel.topic, []).append(m.ros_msg)
+    return out
+
+
+def test_two_graphs_on_one_domain_do_not_mix(ros_env, tmp_path, child_process):
+    import signal
+
+    script = [{"at_step": 2 * SPW, "values": {"du_nd": 0.004}}]
+    everything = tmp_path / "all.mcap"
+    recorder = child_process("-m", "insect_sim.nodes.recorder_node", str(everything), env=ros_env)
+    recorder.wait_for_line("recorder: recording", HANG_GUARD_S)
+    runs, threads, logs = {}, [], {ns: [] for ns in GRAPHS}
+    for ns, insect in GRAPHS.items():
+        specs = _graph(insect, ns, str(tmp_path / f"{ns[1:]}.mcap"), script)
+        launcher = Launcher(specs, env=ros_env, echo=logs[ns].append, stop_timeout_s=HANG_GUARD_S,
+                            stall_timeout_s=HANG_GUARD_S, clock=clock_topic(ns))
+        box = runs.setdefault(ns, {})
+        # the launcher forks from the thread that supervises (PR_SET_PDEATHSIG follows it)
+        threads.append(threading.Thread(target=lambda la=launcher, b=box: b.setdefault("result", la.run()),
+                                        daemon=True))
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=3 * HANG_GUARD_S)
+        assert not thread.is_alive(), "a graph did not end"
+    recorder.send(signal.SIGINT)
+    assert recorder.wait() == 0, recorder.output()
+
+    for ns, insect in GRAPHS.items():
+        result = runs[ns]["result"]
+        assert result.exit_code == 0, (ns, result.message, logs[ns][-20:])
+        foreign = [line for line in logs[ns] if "received at step" in line or "ERROR" in line]
+        assert not foreign, (ns, foreign[:5])
+        bag = _bag_messages(tmp_path / f"{ns[1:]}.mcap")
+        # its own namespace, its own clock, and the global tf topics; nothing of the other graph
+        other = next(o for o in GRAPHS if o != ns)
+        assert all(t.startswith(ns + "/") or t in ("/tf", "/tf_static") for t in bag), sorted(bag)
+        assert clock_topic(ns) == f"{ns}/clock" and len(bag[clock_topic(ns)]) == WINGBEATS * SPW + 1
+        states = bag[qualified(TOPIC_STATE, ns)]
+        assert [m.step_index for m in states] == list(range(WINGBEATS * SPW + 1))
+        bus = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m] for m in states])
+        ref = in_process_states(insect, SPW, WINGBEATS * SPW, script)
+        assert np.max(np.abs(bus - ref) / np.max(np.abs(ref), axis=0)) < 1e-12, ns
+        # the estimator of this graph reports this graph's insect
+        reports = bag[qualified(TOPIC_DERIVATIVE_MODES, ns)]
+        assert reports and {r.insect for r in reports} == {insect}
+        # frames: this graph's tree under its own prefix (/tf is shared: the other's frames are
+        # in it too, under the other prefix, never unprefixed)
+        prefix, other_prefix = frame_prefix(ns), frame_prefix(other)
+        assert prefix == ns[1:] + "/"
+        frames = {(t.header.frame_id, t.child_frame_id) for m in bag["/tf"] + bag["/tf_static"] for t in m.transforms}
+        ours = {f for f in frames if f[0].startswith(prefix)}
+        assert ours == {(prefix + "odom", prefix + "base_link")} | {
+            (prefix + "base_link", f"{prefix}{side}_wing_root") for side in ("right", "left")} | {
+            (f"{prefix}{side}_wing_root", f"{prefix}{side}_wing") for side in ("right", "left")}
+        assert all(a.startswith((prefix, other_prefix)) and b.startswith(a[:3]) for a, b in frames), frames
+
+    # the recorder of every namespace has both graphs (it was not waited for: counts may fall short)
+    everything_topics = set(_bag_messages(everything))
+    for ns in GRAPHS:
+        assert {qualified(TOPIC_STATE, ns), clock_topic(ns)} <= everything_topics, sorted(everything_topics)
+    assert "/clock" not in everything_topics     # neither graph uses the global clock
+
+
+@pytest.mark.parametrize("text, expected", [("/hf", "/hf"), ("hm", "/hm"), ("/a/b_2", "/a/b_2"),
+                                            ("/insect", "/insect")])
+def test_namespace_names(text, expected):
+    assert check_namespace(text) == expected
+
+
+@pytest.mark.parametrize("text, reason", [("/", "root namespace"), ("/hf/", "trailing"), ("a//b", "empty"),
+                                          ("/h f", "only letters"), ("/2hf", "must not start with a digit"),
+                                          ("/h-f", "only letters"), ("/" + "a" * 250, "longer than")])
+def test_bad_namespace_names(text, reason):
+    with pytest.raises(ValueError, match=reason):
+        check_namespace(text)
+
+
+def test_default_namespace_keeps_the_standard_names():
+    """The graph alone keeps ROS's standard clock and frame names (tools and bags as before)."""
+    assert clock_topic("/insect") == "/clock" and frame_prefix("/insect") == ""
+    assert qualified(TOPIC_STATE) == "/insect/body_state" and qualified("/tf", "/hf") == "/tf"
