@@ -13,6 +13,7 @@ reports its own insect. Every wait ends on an event; the deadlines are hang guar
 from __future__ import annotations
 
 import dataclasses
+import signal
 import threading
 
 import numpy as np
@@ -46,8 +47,6 @@ def _bag_messages(path):
 
 
 def test_two_graphs_on_one_domain_do_not_mix(ros_env, tmp_path, child_process):
-    import signal
-
     script = [{"at_step": 2 * SPW, "values": {"du_nd": 0.004}}]
     everything = tmp_path / "all.mcap"
     recorder = child_process("-m", "insect_sim.nodes.recorder_node", str(everything), env=ros_env)
@@ -98,8 +97,10 @@ def test_two_graphs_on_one_domain_do_not_mix(ros_env, tmp_path, child_process):
             (f"{prefix}{side}_wing_root", f"{prefix}{side}_wing") for side in ("right", "left")}
         assert all(a.startswith((prefix, other_prefix)) and b.startswith(a[:3]) for a, b in frames), frames
 
-    # the recorder of every namespace has both graphs (it was not waited for: counts may fall short)
-    everything_topics = set(_bag_messages(everything))
+    # the recorder of every namespace subscribed both graphs' topics (it was not waited for, so
+    # what it caught of the short runs may fall short: the channels are checked, not the counts)
+    from insect_sim.recording.bag_io import open_bag
+    everything_topics = set(open_bag(everything).topics)
     for ns in GRAPHS:
         assert {qualified(TOPIC_STATE, ns), clock_topic(ns)} <= everything_topics, sorted(everything_topics)
     assert "/clock" not in everything_topics     # neither graph uses the global clock
@@ -123,3 +124,57 @@ def test_default_namespace_keeps_the_standard_names():
     """The graph alone keeps ROS's standard clock and frame names (tools and bags as before)."""
     assert clock_topic("/insect") == "/clock" and frame_prefix("/insect") == ""
     assert qualified(TOPIC_STATE) == "/insect/body_state" and qualified("/tf", "/hf") == "/tf"
+
+
+def test_nodes_started_by_hand_with_a_namespace_remap(ros_env, ros_context, child_process):
+    """`ros2 run insect_sim <node> --ros-args -r __ns:=/hf` (the executables of lib/insect_sim):
+    the graph runs in /hf (a probe sees every body state there), its frames are prefixed hf/
+    (the parameter's default follows the namespace), and nothing appears in /insect."""
+    import sys
+    import time
+    from pathlib import Path
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+
+    from insect_msgs.msg import BodyState
+    from insect_sim.graph.contract import LOCKSTEP_QOS
+
+    steps = 3 * SPW
+    lib = Path(sys.executable).parent.parent / "lib" / "insect_sim"
+    node = rclpy.create_node("hand_probe", context=ros_context)
+    states, strays, tf = [], [], []
+    node.create_subscription(BodyState, "/hf/body_state", lambda m: states.append(m.step_index), LOCKSTEP_QOS)
+    node.create_subscription(BodyState, "/insect/body_state", strays.append, LOCKSTEP_QOS)
+    node.create_subscription(TFMessage, "/tf", tf.append, QoSProfile(
+        depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE))
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(node)
+    common = ("--ros-args", "-r", "__ns:=/hf", "-p", f"steps_per_wingbeat:={SPW}")
+    # the probe's body-state reader is named, so step 0 waits for it (then it sees every state)
+    dynamics = child_process(str(lib / "dynamics_node"), *common, "-p", f"max_steps:={steps}",
+                             *ros_param("required_subscribers", ["body_state=aero", "body_state=hand_probe",
+                                                                 "/clock=wing_kinematics"]),
+                             *ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("step_timeout_s", HANG_GUARD_S))
+    others = [child_process(str(lib / name), *common, *extra) for name, extra in (
+        ("kinematics_node", ("-p", f"max_steps:={steps}")), ("aero_node", ()))]
+    try:
+        last, since = 0, time.monotonic()
+        while dynamics.popen.poll() is None or len(states) < steps + 1:
+            executor.spin_once(timeout_sec=0.05)
+            if len(states) != last:
+                last, since = len(states), time.monotonic()
+            assert time.monotonic() - since < HANG_GUARD_S, dynamics.output()
+        assert dynamics.wait() == 0, dynamics.output()
+        for _ in range(20):                       # what is still queued
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        node.destroy_node()
+    for child in others:
+        child.send(signal.SIGINT)
+        assert child.wait() == 0, child.output()
+    assert states == list(range(steps + 1)) and not strays
+    frames = {t.header.frame_id for m in tf for t in m.transforms}
+    assert frames == {"hf/odom", "hf/right_wing_root", "hf/left_wing_root"}, frames
