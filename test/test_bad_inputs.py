@@ -89,8 +89,10 @@ def _body_state(k: int, spw: int = 64):
 
 
 def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
-               payload: Callable[[bytes, int], bytes] | None = None, count: int = 40) -> Path:
-    """A real MCAP bag of BodyState and DisturbanceEvent, with an optional fault."""
+               payload: Callable[[bytes, int], bytes] | None = None, count: int = 40,
+               namespaces=('/insect',)) -> Path:
+    """A real MCAP bag of BodyState and DisturbanceEvent (of the graph in each namespace), with
+    an optional fault."""
     from rclpy.serialization import serialize_message
 
     from insect_sim.recording.bag_io import BagWriter
@@ -99,10 +101,11 @@ def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
 
     state, event = 'insect_msgs/msg/BodyState', 'insect_msgs/msg/DisturbanceEvent'
     with BagWriter(path) as writer:
-        writer.add_topic('/insect/body_state', state, definition or full_definition(state),
-                         profiles_to_yaml([QosValues()]))
-        writer.add_topic('/insect/disturbance_events', event, full_definition(event),
-                         profiles_to_yaml([QosValues()]))
+        for ns in namespaces:
+            writer.add_topic(f'{ns}/body_state', state, definition or full_definition(state),
+                             profiles_to_yaml([QosValues()]))
+            writer.add_topic(f'{ns}/disturbance_events', event, full_definition(event),
+                             profiles_to_yaml([QosValues()]))
         for k in range(count):
             msg = _body_state(k)
             if mutate is not None:
@@ -110,7 +113,8 @@ def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
             data = serialize_message(msg)
             if payload is not None:
                 data = payload(data, k)
-            writer.write('/insect/body_state', data, k * 97_656, k * 97_656)
+            for ns in namespaces:
+                writer.write(f'{ns}/body_state', data, k * 97_656, k * 97_656)
     return path
 
 
@@ -157,6 +161,7 @@ BAGS: dict[str, Callable[[Path], Path]] = {
         p, payload=lambda data, k: data[: len(data) // 2] if k == 7 else data),
     'nan_states.mcap': sample_bag_with_nan,
     'good_small.mcap': lambda p: _write_bag(p),
+    'two_graphs.mcap': lambda p: _write_bag(p, namespaces=('/hf', '/hm')),
 }
 
 
@@ -365,6 +370,12 @@ add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--rec
 add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
     r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
 add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+for value, reason in (('/h f', 'only letters'), ('/', 'root namespace'), ('/hf/', 'trailing'),
+                      ('/2hf', 'must not start with a digit'), ('a//b', 'empty name')):
+    add(f'launch-namespace-{value}', (*LAUNCH, '--namespace', value),
+        rf'--namespace: not a graph namespace: .*{reason}')
+add('demo-namespace-bad', ('demo', '--out', '{tmp}/d', '--namespace', '/h-f'),
+    r'--namespace: not a graph namespace: .*only letters', not_written=('d',))
 add('launch-insect-yaml', (*LAUNCH, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2',
     t1('pitch_inertia_kg_m2', '1.84e-30'))
 
@@ -415,6 +426,8 @@ add('record-discovery-nan', ('record', '{tmp}/r.mcap', '--discovery-period', 'na
     r'--discovery-period: .*finite', not_written=('r.mcap',))
 add('record-discovery-negative', ('record', '{tmp}/r.mcap', '--discovery-period', '-1'),
     r'--discovery-period: .*positive', not_written=('r.mcap',))
+add('record-namespace-bad', ('record', '{tmp}/r.mcap', '--namespace', '/9'),
+    r'--namespace: not a graph namespace: .*must not start with a digit', not_written=('r.mcap',))
 add('record-chunk-size-0', ('record', '{tmp}/r.mcap', '--chunk-size', '0'),
     r'--chunk-size: .*at least', not_written=('r.mcap',))
 
@@ -445,6 +458,13 @@ add('analyze-bag-out-existing-json', (*AB, str(SAMPLE_BAG), '--out', '{tmp}/o2')
     existing=('o2/bag_analysis.json',))
 add('analyze-bag-unknown-topic', (*AB, str(SAMPLE_BAG), '--state-topic', '/nope'),
     r"no topic '/nope' in the bag")
+add('analyze-bag-namespace-bad', (*AB, str(SAMPLE_BAG), '--namespace', '/hf/'),
+    r'--namespace: not a graph namespace: .*trailing')
+add('analyze-bag-namespace-absent', (*AB, str(SAMPLE_BAG), '--namespace', '/hf'),
+    r"no topic '/hf/body_state', '/hf/disturbance_events' in the bag")
+add('analyze-bag-several-namespaces', (*AB, '{tmp}/two_graphs.mcap', '--insect', 'hoverfly'),
+    r'{tmp}/two_graphs\.mcap: the bag holds the graphs of several namespaces \(/hf, /hm\): give --namespace',
+    files=('two_graphs.mcap',))
 add('analyze-bag-insect-yaml', (*AB, str(SAMPLE_BAG), '--insect', '{yaml}'),
     rf'{YAML_FILE}: table1\.flip_fraction|{YAML_FILE}: model\.flip_fraction', md('flip_fraction', '0.9'))
 
@@ -540,6 +560,13 @@ add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance
 add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
                                        """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
     r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
+for node, value, reason in (('dynamics_node', '/hf/', "does not start with one"),
+                            ('aero_node', 'hf', "ends with '/'"), ('dynamics_node', 'h f/', 'only letters')):
+    add(f'node-{node}-frame-prefix-{value}', (node, '--ros-args', '-p', f"frame_prefix:='{value}'"),
+        rf"ERROR.*parameter frame_prefix: '{value}': .*{reason}", how='node')
+add('node-kinematics-required-subscribers', ('kinematics_node', '--ros-args', '-p',
+                                             "required_subscribers:=['wing kinematics=aero']"),
+    r"ERROR.*parameter required_subscribers: required_subscribers: 'wing kinematics=aero': ", how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),

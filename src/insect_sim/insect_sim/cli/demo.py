@@ -30,7 +30,9 @@ import sys
 import time
 from pathlib import Path
 
-from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, positive_float
+from insect_sim.graph.contract import DEFAULT_NAMESPACE
+
+from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, namespace, positive_float
 
 #: the files of a run in DIR (an earlier run's are not replaced without --force)
 OUTPUT_FILES = ("report.md", "run.mcap", "analysis.json", "analysis.md")
@@ -54,6 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
                         help="lock-step steps per wingbeat, 8-4096 (default 64)")
     parser.add_argument("--timeout", type=positive_float, default=600.0, help="give up on the bus run after this many seconds")
+    parser.add_argument("--namespace", type=namespace, default=DEFAULT_NAMESPACE, metavar="NS",
+                        help="ROS namespace of the bus run (default %(default)s; another one runs beside a "
+                             "graph already on the domain: `insect-hover launch --namespace`)")
 
 
 def _say(text: str) -> None:
@@ -67,7 +72,7 @@ def _stage(k: int, text: str) -> None:
 def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
     cmd = [sys.executable, "-m", "insect_sim.cli.main", "launch", "--insect", args.insect,
            "--steps-per-wingbeat", str(args.steps_per_wingbeat), "--segment-wingbeats", str(args.segment_wingbeats),
-           "--record", str(bag), "--overwrite", "--json", "--quiet", "--timeout", str(args.timeout)]
+           "--namespace", args.namespace, "--record", str(bag), "--overwrite", "--json", "--quiet", "--timeout", str(args.timeout)]
     started = time.monotonic()
     proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, bufsize=1)
@@ -141,7 +146,8 @@ def offline_stage(args, bag: Path, out: Path):
     from insect_sim.cli.analyze_bag import analyse_path, write_outputs
     _stage(3, f"offline analysis of {bag} (the estimator's code on the bag; both methods; plots)")
     try:
-        result, note = analyse_path(bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat)
+        result, note = analyse_path(bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat,
+                                    namespace=args.namespace)
     except ValueError as exc:   # BagError, BagAnalysisError, InsectParameterError
         print(f"{PROG}: error: offline analysis of {bag} failed: {exc}", file=sys.stderr)
         return None

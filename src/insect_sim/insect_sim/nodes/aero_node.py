@@ -21,7 +21,7 @@ from insect_msgs.msg import AeroLoads, BodyState, LoadComponents, WingKinematics
 from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads, wing_model
 from insect_aero.insects import load_insect
 from insect_aero.nondim import reference_scales
-from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
@@ -52,7 +52,8 @@ def fill_wing_loads(out: WingLoads, b: WingLoadBreakdown) -> WingLoads:
 
 class AeroNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("aero", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("aero", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         insect_name = declare_insect(self)
         frame_prefix = declare_frame_prefix(self)
         self._min_subscribers = self.declare_parameter(

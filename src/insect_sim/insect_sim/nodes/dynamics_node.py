@@ -41,7 +41,8 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS, SERVICE_RESET, TOPIC_CLOCK,
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS,
+                                       SERVICE_RESET, TOPIC_CLOCK,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
 from insect_sim.graph.endpoints import parse_endpoint_list, unmatched_endpoints
@@ -111,7 +112,8 @@ def parse_script(text: str):
 
 class DynamicsNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("dynamics", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("dynamics", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         self.setup = declare_simulation_parameters(self)
         s = self.setup
         self._frame_prefix = declare_frame_prefix(self)

@@ -22,7 +22,7 @@ from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
-from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
@@ -63,7 +63,8 @@ def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, s
 
 class EstimatorNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("stability_estimator", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("stability_estimator", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         insect_name = declare_insect(self)
         spw = declare_steps_per_wingbeat(self)
         method = self.declare_parameter("method", DEFAULT_METHOD, ParameterDescriptor(

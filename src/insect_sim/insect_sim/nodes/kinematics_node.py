@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.contract import DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
@@ -32,7 +32,8 @@ from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 class KinematicsNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("wing_kinematics", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("wing_kinematics", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         self.setup = declare_simulation_parameters(self)
         self._lead = self.declare_parameter(
             "lead_steps", 2, ParameterDescriptor(
