@@ -45,7 +45,7 @@ from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_
                                        SERVICE_RESET, TOPIC_CLOCK,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
-from insect_sim.graph.endpoints import parse_endpoint_list, unmatched_endpoints
+from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent
 from tf2_msgs.msg import TFMessage
@@ -185,7 +185,7 @@ class DynamicsNode(Node):
         self._publish_wing_roots()
         self._flap = WingFlapCache(s.system)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
-        self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
+        self._sub_wrench = LateSubscription(self, WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
         # keep-all on both sides: every request is taken and answered (a burst overwrites nothing)
         self.create_service(InjectDisturbance, SERVICE_INJECT, self._on_inject, qos_profile=SERVICE_QOS)
         self.create_service(Trigger, SERVICE_RESET, self._on_reset, qos_profile=SERVICE_QOS)
@@ -258,7 +258,7 @@ class DynamicsNode(Node):
     # ---------------------------------------------------------------- stepping
     def missing_endpoints(self) -> list[str]:
         """What the graph still lacks before stepping can start (empty when matched)."""
-        wrench, kinematics = self._sub_wrench.topic_name, self.resolve_topic_name(TOPIC_KINEMATICS)
+        wrench, kinematics = self.resolve_topic_name(TOPIC_WRENCH), self.resolve_topic_name(TOPIC_KINEMATICS)
         checks = (
             (self._pub_state, self._min_state_subs), (self._pub_clock, self._min_clock_subs),
             (self._pub_events, self._min_other_subs), (self._pub_odom, self._min_recorders),
@@ -267,6 +267,8 @@ class DynamicsNode(Node):
                    for pub, need in checks if pub.get_subscription_count() < need]
         missing += [f"publishers of {topic}: {have}/1" for topic in (wrench, kinematics)
                     if (have := self.count_publishers(topic)) < 1]
+        if self._sub_wrench.subscription is None:
+            missing.append(f"subscription of {wrench}: not created yet")
         ours = {pub.topic_name: pub for pub in (self._pub_state, self._pub_clock, self._pub_events,
                                                 self._pub_odom, self._pub_tf)}
         for topic, names in self._required_subs.items():
@@ -278,7 +280,9 @@ class DynamicsNode(Node):
                 missing.append(why)
         for topic, names in self._required_pubs.items():
             if topic == wrench:
-                why = unmatched_endpoints(self, topic, self._sub_wrench, names, "publishers")
+                why = (unmatched_endpoints(self, topic, self._sub_wrench.subscription, names, "publishers")
+                       if self._sub_wrench.subscription is not None
+                       else f"publishers of {topic}: none discovered yet")
             elif not (present := {i.node_name for i in self.get_publishers_info_by_topic(topic)}) >= set(names):
                 why = f"publishers of {topic}: no endpoint of {', '.join(sorted(set(names) - present))} yet"
             else:
@@ -422,11 +426,11 @@ class DynamicsNode(Node):
 
     def _watchdog(self) -> None:
         if self._started and not self.finished.done() and time.monotonic() - self._last_progress > self._timeout_s:
+            wrench, kinematics = self.resolve_topic_name(TOPIC_WRENCH), self.resolve_topic_name(TOPIC_KINEMATICS)
             self.get_logger().error(
                 f"no aerodynamic loads for step {self._k} within {self._timeout_s} s: the aero or kinematics "
-                f"node stopped answering (publishers on {self._sub_wrench.topic_name}: "
-                f"{self.count_publishers(self._sub_wrench.topic_name)}, on {self.resolve_topic_name(TOPIC_KINEMATICS)}: "
-                f"{self.count_publishers(self.resolve_topic_name(TOPIC_KINEMATICS))})")
+                f"node stopped answering (publishers on {wrench}: {self.count_publishers(wrench)}, "
+                f"on {kinematics}: {self.count_publishers(kinematics)})")
             self._finish(EXIT_STALLED)
 
     def on_shutdown(self, signalled: bool = False) -> None:
