@@ -9,8 +9,8 @@ kinematics and aero publishers, are there: the named nodes' endpoints, not count
 instead of waiting forever, and ends a diverged run with one ERROR and exit code 5 (or, with
 ``reset_on_divergence``, puts the state back on the orbit and goes on; docs/node_graph.md).
 
-Topic and service names are relative (resolved in the node's namespace, ``/insect`` when
-launched); ``/clock``, ``/tf`` and ``/tf_static`` are ROS's global names (docs/node_graph.md).
+Topic and service names are relative (resolved in the node's namespace, ``/insect`` unless
+``__ns`` is remapped); ``/clock``, ``/tf`` and ``/tf_static`` are ROS's global names (docs/node_graph.md).
 Services: ``inject_disturbance`` (insect_msgs/InjectDisturbance, validated by
 :mod:`insect_sim.dynamics.disturbance_requests`; a rejected call changes nothing and says why) and
 ``reset_to_trim`` (std_srvs/Trigger: back on the periodic orbit at the next step), both

@@ -1,5 +1,5 @@
 """Wing kinematics node: publishes the prescribed wing angles, rates and accelerations of every
-step on ``wing_kinematics`` (relative: in the node's namespace, ``/insect`` when launched).
+step on ``wing_kinematics`` (relative: in the node's namespace, ``/insect`` unless ``__ns`` is remapped).
 
 The motion is prescribed (it does not depend on the body state), so the node runs ``lead_steps``
 ahead of the simulated clock: when ``/clock`` reaches step k it publishes every step up to
