@@ -34,6 +34,11 @@ SERVICE_RESET = "reset_to_trim"
 MAX_NAMESPACE_LENGTH = 200
 
 
+def is_name_token(token: str) -> bool:
+    """A ROS name token: letters, digits and "_" (ASCII), not empty."""
+    return bool(token) and all(c.isascii() and (c.isalnum() or c == "_") for c in token)
+
+
 def check_namespace(text: str) -> str:
     """A graph namespace, normalised to start with "/"; ValueError saying why it is not one.
 
@@ -51,7 +56,7 @@ def check_namespace(text: str) -> str:
     for token in ns[1:].split("/"):
         if not token:
             raise ValueError(f"{text!r}: empty name between '/' (or a trailing '/')")
-        if not all(c.isascii() and (c.isalnum() or c == "_") for c in token):
+        if not is_name_token(token):
             raise ValueError(f"{text!r}: only letters, digits, '_' and '/' are allowed")
         if token[0].isdigit():
             raise ValueError(f"{text!r}: a name must not start with a digit ({token!r})")

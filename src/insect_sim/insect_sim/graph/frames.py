@@ -53,8 +53,8 @@ def check_frame_prefix(text: str) -> str:
         return text
     if text.startswith("/") or not text.endswith("/"):
         raise ValueError(f"{text!r}: a frame prefix ends with '/' and does not start with one (e.g. 'hf/')")
-    if any(not token or not all(c.isascii() and (c.isalnum() or c == "_") for c in token)
-           for token in text[:-1].split("/")):
+    from insect_sim.graph.contract import is_name_token
+    if not all(is_name_token(token) for token in text[:-1].split("/")):
         raise ValueError(f"{text!r}: only letters, digits, '_' and single '/' are allowed")
     return text
 
