@@ -1,5 +1,5 @@
 """Wing kinematics node: publishes the prescribed wing angles, rates and accelerations of every
-step on ``/insect/wing_kinematics``.
+step on ``wing_kinematics`` (relative: in the node's namespace, ``/insect`` unless ``__ns`` is remapped).
 
 The motion is prescribed (it does not depend on the body state), so the node runs ``lead_steps``
 ahead of the simulated clock: when ``/clock`` reaches step k it publishes every step up to
@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.contract import DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
@@ -32,7 +32,8 @@ from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 class KinematicsNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("wing_kinematics", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("wing_kinematics", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         self.setup = declare_simulation_parameters(self)
         self._lead = self.declare_parameter(
             "lead_steps", 2, ParameterDescriptor(
@@ -86,9 +87,9 @@ class KinematicsNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
-            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
+            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {self._pub.topic_name}")
         if self._next_step == 0:
-            for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, [self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
