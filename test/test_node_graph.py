@@ -323,3 +323,110 @@ def test_launch_inject_converge_shut_down(ros_env, ros_context):
     assert np.max(rel) < 0.05, (expected, identified)
     # every node shut down cleanly on the launcher's SIGINT
     assert result.exit_code == 128 + 2 and all(code == 0 for code in result.exit_codes.values()), result
+
+
+# ---------------------------------------------------------------- the load models on the bus
+
+def _simulated_run(setup, steps, script):
+    """The same run with the in-process simulation that ``simulate|identify --inflow/--aero``
+    integrate (``stepper.simulate`` on the system of ``build_setup``), restarted at each scripted
+    disturbance (applied as the dynamics node applies it)."""
+    from insect_sim.dynamics.stepper import simulate
+    system, dt = setup.system, setup.system.dt_s
+    orbit = find_periodic_orbit(system, scheme="coupled", load_mode=setup.load_mode)
+    limits = DisturbanceLimits()
+    due = {e["at_step"]: parse_request(list(e["values"]), list(e["values"].values()), limits, system,
+                                       e["at_step"] * dt) for e in script}
+    y, k, out = np.array(orbit.samples[0], dtype=float), 0, []
+    for end in sorted({s for s in due if 0 < s < steps} | {steps}):
+        if k in due:
+            y = apply_request(system, y, k * dt, due[k], orbit.samples[k % system.steps_per_wingbeat])
+        run = simulate(system, y, steps=end - k, strategy=setup.load_mode, t0_s=k * dt)
+        assert run.steps_completed == end - k, run.message
+        out.extend(run.states[:-1])
+        y, k = np.array(run.states[-1]), end
+    out.append(y)
+    return np.array(out)
+
+
+def _bus_run(ros_env, ros_context, steps, script, estimator, **model):
+    """States and identified reports of one graph run with the load model ``model``."""
+    specs = _graph("hoverfly", SPW, steps, script, estimator=estimator, extra_state_subscribers=1, **model)
+    probe = BusProbe(ros_context)
+    launcher, thread, box = _run_launcher(specs, ros_env)
+    try:
+        result = _join(thread, box, "the run to end")
+        assert result.exit_code == 0, result.message
+        _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
+              progress=lambda: len(probe.states))
+    finally:
+        probe.close()
+        if thread.is_alive():
+            launcher.stop()
+    assert sorted(probe.states) == list(range(steps + 1)), "a body state was dropped"
+    states = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
+                       for _, m in sorted(probe.states.items())])
+    return states, probe.reports
+
+
+def _assert_same_run(bus, ref):
+    scale = np.max(np.abs(ref), axis=0)
+    # the same library functions on the same floats in both: 1e-12 is the issue's bound
+    assert np.max(np.abs(bus - ref) / scale) < 1e-12, np.max(np.abs(bus - ref) / scale)
+
+
+#: the bus estimator's identified eigenvalues against those of A from the paper's Table 3, with
+#: the paper's own derivatives in the loads. Measured: 0.3-0.7 % per mode (hoverfly, 32 steps, four
+#: 10-wingbeat segments of 0.005; docs/node_graph.md), of which the rigid-body approximation is
+#: 0.3 % (identify --aero paper_derivatives) and the rest the short segments; three times that.
+#: The blade-element model's own eigenvalues are 30-90 % from Table 4 (tested below: the bound
+#: tells the two apart).
+PAPER_MODE_TOLERANCE = 0.02
+
+
+def test_bus_with_paper_derivatives_reproduces_the_simulation_and_table4(ros_env, ros_context):
+    from insect_aero.insects import load_insect
+    from insect_stability.identification import match_eigenvalues
+    from insect_stability.paper import eigen_from_paper_derivatives
+    from insect_sim.graph.launcher import identification_script
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix
+
+    script = identification_script(SPW, 10, 0.005)
+    steps = 41 * SPW
+    bus, reports = _bus_run(ros_env, ros_context, steps, script, True, aero="paper_derivatives")
+    setup = build_setup("hoverfly", SPW, "midpoint", aero="paper_derivatives")
+    _assert_same_run(bus, _simulated_run(setup, steps, script))
+
+    final = reports[-1]
+    assert final.converged and final.fit_quality > 0.99, final
+    identified = np.array([complex(m.real_uc, m.imag_uc) for m in final.modes] +
+                          [complex(m.real_uc, -m.imag_uc) for m in final.modes if m.imag_uc != 0])
+    paper = eigen_from_paper_derivatives("hoverfly")
+    table3 = np.asarray(paper.analysis.eigenvalues_uc)
+    _, rel = match_eigenvalues(table3, identified)
+    assert np.max(rel) < PAPER_MODE_TOLERANCE, (table3, identified)
+    # the printed Table 4: within the paper's own Table 3 -> 4 rounding tolerance (paper.py)
+    # plus the identification's
+    ours = {"mode1_real_Uc": max(identified, key=lambda v: v.imag).real,
+            "mode1_imag_Uc": max(identified, key=lambda v: v.imag).imag,
+            "mode2_Uc": min(v.real for v in identified if v.imag == 0),
+            "mode3_Uc": max(v.real for v in identified if v.imag == 0)}
+    for check in paper.checks:
+        if check.table == "table4" and check.quantity in ours:
+            value = ours[check.quantity]
+            assert abs(value - check.printed) <= check.tolerance + PAPER_MODE_TOLERANCE * abs(value), check
+    # the bound discriminates: the blade-element model's eigenvalues are far outside it
+    insect = load_insect("hoverfly")
+    _, rel_blade = match_eigenvalues(table3, np.linalg.eigvals(derivative_matrix(insect)[0]))
+    assert np.max(rel_blade) > 10 * PAPER_MODE_TOLERANCE
+
+
+def test_bus_with_uniform_inflow_reproduces_the_simulation(ros_env, ros_context):
+    steps = 12 * SPW
+    script = [{"at_step": 2 * SPW, "values": {"dw_nd": 0.004, "dq_nd": 0.002}}]
+    bus, _ = _bus_run(ros_env, ros_context, steps, script, False, inflow="uniform")
+    ref = _simulated_run(build_setup("hoverfly", SPW, "midpoint", inflow="uniform"), steps, script)
+    _assert_same_run(bus, ref)
+    # the inflow is in the run: the air-at-rest model's orbit differs from it at the first state
+    plain = find_periodic_orbit(build_setup("hoverfly", SPW, "midpoint").system, scheme="coupled")
+    assert np.max(np.abs(plain.samples[0, :3] - bus[0, :3])) > 1e-3 * np.max(np.abs(bus[:, :3]))

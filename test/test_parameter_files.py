@@ -41,8 +41,6 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
     for cls, name in ((KinematicsNode, "wing_kinematics"), (AeroNode, "aero"),
                       (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics")):
         values = {**common, **data[name]["ros__parameters"]}
-        if cls is AeroNode:
-            values.pop("steps_per_wingbeat")       # the aero node needs no time step
         node = cls(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
         try:
             assert node.get_name() == name

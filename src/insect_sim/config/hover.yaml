@@ -7,6 +7,8 @@
   ros__parameters:
     insect: hoverfly
     steps_per_wingbeat: 64
+    # none or uniform[:K] (docs/physics.md); trim, loads and the estimator's reference A
+    inflow: none
 wing_kinematics:
   ros__parameters:
     load_mode: midpoint
@@ -14,9 +16,13 @@ wing_kinematics:
     min_subscribers: 1
 aero:
   ros__parameters:
+    # blade_element or paper_derivatives (the paper's Table 3; paper insects only)
+    aero: blade_element
+    load_mode: midpoint
     min_subscribers: 1
 dynamics:
   ros__parameters:
+    aero: blade_element
     load_mode: midpoint
     max_steps: 0
     min_state_subscribers: 2
@@ -28,6 +34,7 @@ dynamics:
     max_pitch_disturbance_rad: 0.2
 stability_estimator:
   ros__parameters:
+    aero: blade_element
     method: stroboscopic
     convergence_tolerance: 0.01
     min_events: 4

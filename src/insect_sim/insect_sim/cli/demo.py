@@ -1,6 +1,7 @@
 """`insect-hover demo`: the main job, end to end, on one insect (default: the hoverfly).
 
     insect-hover demo [--insect NAME|PATH.yaml] [--out DIR] [--segment-wingbeats N]
+                      [--inflow none|uniform[:K]] [--aero blade_element|paper_derivatives]
 
 1. analysis against the paper: trim, derivatives, eigenmodes, approximate roots
    (``insect-hover analyze``; tables on stdout, ``analysis.json`` / ``analysis.md``);
@@ -32,6 +33,9 @@ from pathlib import Path
 
 from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, positive_float
 
+#: the load models of the bus run (insect_sim.dynamics.paper_loads.AERO_MODELS)
+AERO_CHOICES = ("blade_element", "paper_derivatives")
+
 #: the files of a run in DIR (an earlier run's are not replaced without --force)
 OUTPUT_FILES = ("report.md", "run.mcap", "analysis.json", "analysis.md")
 
@@ -54,6 +58,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=64,
                         help="lock-step steps per wingbeat, 8-4096 (default 64)")
     parser.add_argument("--timeout", type=positive_float, default=600.0, help="give up on the bus run after this many seconds")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help="induced velocity of the analysis and the bus run: none (default) or uniform[:K]")
+    parser.add_argument("--aero", choices=AERO_CHOICES, default="blade_element",
+                        help="load model of the bus run: blade_element (default) or paper_derivatives (the paper's "
+                             "Table 3 derivatives about the blade-element periodic loads; paper insects only)")
 
 
 def _say(text: str) -> None:
@@ -67,6 +76,7 @@ def _stage(k: int, text: str) -> None:
 def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
     cmd = [sys.executable, "-m", "insect_sim.cli.main", "launch", "--insect", args.insect,
            "--steps-per-wingbeat", str(args.steps_per_wingbeat), "--segment-wingbeats", str(args.segment_wingbeats),
+           "--inflow", args.inflow, "--aero", args.aero,
            "--record", str(bag), "--overwrite", "--json", "--quiet", "--timeout", str(args.timeout)]
     started = time.monotonic()
     proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
@@ -93,12 +103,14 @@ def _launch(args, bag: Path, env: dict) -> tuple[int, dict, float]:
 def analysis_stage(args, insect, out: Path):
     """Stage 1: the analysis against the paper; tables on stdout, analysis.json and analysis.md.
     (HoverAnalysis, the tables as Markdown)."""
+    from insect_aero.inflow import inflow_from_spec
     from insect_aero.insects import BUILTIN_INSECTS
     from insect_stability.analysis import analyse_insect
 
     from insect_sim.cli.analyze import render_all
     _stage(1, f"analysis of the {insect.name}: trim, derivatives, eigenmodes vs Sun, Wang & Xiong (2007)")
-    hover = analyse_insect(insect, paper_name=args.insect if args.insect in BUILTIN_INSECTS else None)
+    hover = analyse_insect(insect, paper_name=args.insect if args.insect in BUILTIN_INSECTS else None,
+                           inflow=inflow_from_spec(args.inflow))
     tables_text = render_all([hover])
     tables_md = render_all([hover], markdown=True)
     print(tables_text, flush=True)
@@ -157,22 +169,44 @@ def report_stage(args, insect, out: Path, bag: Path, result, files: dict, hover,
     _stage(4, "report")
     run_info = {
         "insect": f"{insect.name} ({args.insect})",
-        "commands": f"`insect-hover analyze --insect {args.insect}`; `insect-hover launch --insect {args.insect} "
-                    f"--segment-wingbeats {args.segment_wingbeats} --record {bag.name}`; "
+        "commands": f"`insect-hover analyze --insect {args.insect}{model_args(args, aero=False)}`; "
+                    f"`insect-hover launch --insect {args.insect} --segment-wingbeats {args.segment_wingbeats}"
+                    f"{model_args(args)} --record {bag.name}`; "
                     f"`insect-hover analyze-bag {bag.name} --out bag_analysis`",
         "bag": f"`{bag.name}`, {bag.stat().st_size / 1e6:.2f} MB, "
                f"{sum(t['messages'] for t in result.topics.values())} messages on {len(result.topics)} topics",
+        "load model": f"aero {args.aero}, inflow {args.inflow}" + (
+            " (the bus run's loads: the blade-element loads on the periodic orbit plus the paper's Table 3 "
+            "derivatives times the deviation; the derivative eigenvalues below are the paper's A; section 1 is "
+            "the blade-element analysis)" if args.aero == "paper_derivatives" else ""),
         "wall time": timings_text + f" (total {time.monotonic() - t_start:.1f} s before the report)",
     }
     return write_report(out / "report.md", result, {k: v for k, v in files.items() if k != "json"},
                         hover, tables_md, run_info)
 
 
+def model_args(args, aero: bool = True) -> str:
+    """The load-model options of the run as they are typed (empty for the defaults)."""
+    text = f" --inflow {args.inflow}" if args.inflow != "none" else ""
+    return text + (f" --aero {args.aero}" if aero and args.aero != "blade_element" else "")
+
+
 def run(args: argparse.Namespace) -> int:
     from insect_aero.insects import load_insect
 
+    from insect_sim.cli.arguments import UsageError
+    from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
+
     from insect_stability.offline import live_summary
 
+    try:
+        check_aero(args.aero, args.insect)
+    except ValueError as error:
+        raise UsageError(f"--aero {error}") from None
+    try:
+        simulation_inflow(args.inflow, args.aero)
+    except ValueError as error:
+        raise UsageError(f"--inflow: {error}") from None
     insect = load_insect(args.insect)
     label = Path(args.insect).stem if args.insect.endswith((".yaml", ".yml")) else args.insect
     # the default folder is the demo's own (replaced each run); a folder the user names is guarded

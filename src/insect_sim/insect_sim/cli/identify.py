@@ -38,17 +38,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
 
 
-def simulation_inflow(spec: str, aero: str):
-    """The --inflow of the wingbeat-resolved commands: none or uniform[:K] (ValueError otherwise)."""
-    from insect_aero.inflow import inflow_from_spec
-    model = inflow_from_spec(spec)
-    if model.name == "local":
-        raise ValueError(f"inflow {spec!r}: the wingbeat-resolved simulation takes none or uniform[:K]")
-    if model.active and aero == "paper_derivatives":
-        raise ValueError(f"inflow {spec!r}: paper_derivatives takes the paper's derivatives as they are")
-    return model
-
-
 def _ev(ev) -> list:
     return [json_pair(v) for v in ev]
 
@@ -108,6 +97,7 @@ def _table4_gaps(name: str, cmp: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from insect_sim.dynamics.paper_loads import simulation_inflow
     from insect_sim.dynamics.rigid_body_check import rigid_body_test
     aero = getattr(args, "aero", "blade_element")
     try:

@@ -35,6 +35,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="size of each scripted step disturbance (U, U/c or rad)")
     parser.add_argument("--wingbeats", type=int_range(1), default=None,
                         help="total wingbeats to run (default: the four segments plus one)")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help="induced velocity of trim, loads and the estimator's reference: none (default) or "
+                             "uniform[:K] (as simulate|identify --inflow)")
+    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
+                        help="load model: blade_element (default) or paper_derivatives (the paper's Table 3 "
+                             "derivatives about the blade-element periodic loads; paper insects only)")
     parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
     parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
@@ -54,7 +60,17 @@ def _check(args) -> None:
     """Every check of the options, before any process starts; raises a domain error."""
     from insect_aero.insects import load_insect
     from insect_stability.trim import TrimError, solve_trim
-    trim = solve_trim(load_insect(args.insect))
+
+    from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
+    try:
+        check_aero(args.aero, args.insect)
+    except ValueError as error:
+        raise UsageError(f"--aero {error}") from None
+    try:
+        inflow = simulation_inflow(args.inflow, args.aero)
+    except ValueError as error:
+        raise UsageError(f"--inflow: {error}") from None
+    trim = solve_trim(load_insect(args.insect), inflow=inflow)
     if not trim.success:     # every node would fail on it
         raise TrimError(f"{args.insect}: {trim.message}")
     if not 0 < args.amplitude <= 0.05:
@@ -132,7 +148,7 @@ class Progress:
 
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
-    out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record,
+    out = {"insect": args.insect, "inflow": args.inflow, "aero": args.aero, "exit_code": code, "message": result_message, "record": args.record,
            "diverged": code == 5}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
@@ -153,13 +169,15 @@ def run_single_process(args, script, max_steps) -> int:
     from insect_sim.nodes.dynamics_node import DynamicsNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
 
-    sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat)]
+    sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat),
+           Parameter("inflow", value=args.inflow)]
+    model = [*sim, Parameter("aero", value=args.aero)]
 
     def make():
-        nodes = [KinematicsNode(parameter_overrides=sim), AeroNode(parameter_overrides=sim[:1])]
+        nodes = [KinematicsNode(parameter_overrides=sim), AeroNode(parameter_overrides=model)]
         if not args.no_estimator:
-            nodes.append(EstimatorNode(parameter_overrides=sim))
-        dyn = [*sim, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
+            nodes.append(EstimatorNode(parameter_overrides=model))
+        dyn = [*model, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
                Parameter("min_state_subscribers", value=1 + int(not args.no_estimator)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]
         nodes.append(DynamicsNode(parameter_overrides=dyn))
@@ -181,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
                         overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME)
+                        clock_monitor=MONITOR_NODE_NAME, inflow=args.inflow, aero=args.aero)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True))

@@ -50,14 +50,11 @@ def run(args: argparse.Namespace) -> int:
     from insect_sim.dynamics.orbit import find_periodic_orbit, scheme_strategy
     from insect_sim.dynamics.stepper import simulate, simulate_adaptive
     from insect_sim.dynamics.trajectory import compare_with_linear, to_nd
-    from insect_sim.dynamics.rigid_body_check import derivative_matrix, paper_system_matrix
-    from insect_sim.dynamics.paper_loads import with_paper_derivatives
-    from insect_sim.dynamics.paper_loads import with_uniform_inflow
-    from insect_stability.derivatives import compute_derivatives
-    from .identify import simulation_inflow
-    paper = getattr(args, "aero", "blade_element") == "paper_derivatives"
+    from insect_sim.dynamics.rigid_body_check import reference_matrix
+    from insect_sim.dynamics.paper_loads import simulation_inflow, with_load_model
+    paper = args.aero == "paper_derivatives"
     try:
-        inflow = simulation_inflow(getattr(args, "inflow", "none"), getattr(args, "aero", "blade_element"))
+        inflow = simulation_inflow(args.inflow, args.aero)
     except ValueError as error:
         print(f"insect-hover simulate: error: --inflow: {error}", file=sys.stderr)
         return 2
@@ -74,15 +71,10 @@ def run(args: argparse.Namespace) -> int:
         trim = solve_trim(insect, inflow=inflow)
         if not trim.success:
             raise ValueError(f"{args.insect}: {trim.message}")
-        system = make_system(insect, trim.kinematics, args.steps_per_wingbeat)
-        if inflow.active:
-            system = with_uniform_inflow(system, trim, compute_derivatives(insect, trim))
-        orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
-                                    load_mode=args.load_mode)
-        if paper:
-            system = with_paper_derivatives(system, orbit, args.insect)
-            orbit = find_periodic_orbit(system, "rk4" if args.scheme != "coupled" else "coupled",
-                                        load_mode=args.load_mode)
+        scheme = "rk4" if args.scheme != "coupled" else "coupled"
+        system = with_load_model(make_system(insect, trim.kinematics, args.steps_per_wingbeat), trim,
+                                 args.aero, args.insect if paper else None, scheme, args.load_mode)
+        orbit = find_periodic_orbit(system, scheme, load_mode=args.load_mode)
         y0 = apply_disturbance(system, orbit.state0, 0.0, **dist)
         print(f"{insect.name}: trim and periodic orbit found", file=sys.stderr)
     except (InsectParameterError, DisturbanceError, ValueError) as error:
@@ -101,10 +93,10 @@ def run(args: argparse.Namespace) -> int:
         res = simulate(system, y0, wingbeats=args.wingbeats, strategy=scheme_strategy(args.scheme, args.load_mode),
                        reference_nd=ref, progress=progress)
     sc = system.scales
-    a_der = paper_system_matrix(args.insect, sc) if paper else derivative_matrix(insect, trim)[0]
+    a_der = reference_matrix(insect, trim, args.aero, args.insect if paper else None)
     x0 = to_nd(y0, sc) - orbit.samples_nd[0]
     summary = {
-        "insect": insect.name, "aero": getattr(args, "aero", "blade_element"), "inflow": inflow.label, "scheme": res.scheme, "status": res.status, "message": res.message,
+        "insect": insect.name, "aero": args.aero, "inflow": inflow.label, "scheme": res.scheme, "status": res.status, "message": res.message,
         "steps_per_wingbeat": system.steps_per_wingbeat, "steps_completed": res.steps_completed,
         "first_nonlinear_step": res.first_nonlinear_step, "disturbance": dist,
         "initial_deviation_nd": x0.tolist(),

@@ -25,6 +25,10 @@ import numpy as np
 
 from insect_aero.insects import PAPER_INSECTS
 from insect_aero.nondim import ReferenceScales
+from insect_stability.derivatives import compute_derivatives
+
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
 
 AERO_MODELS = ("blade_element", "paper_derivatives")
 
@@ -51,6 +55,15 @@ class DeviationLoads:
             phase[-1] = np.cos(2 * np.pi * k[-1] * (t_s / self.period_s))
         x = np.real(self.coefficients * phase) @ weight
         return float(x[0]), float(x[1]), float(x[2])
+
+    def loads(self, base, reference, u, w, q):
+        """(F_x, F_z, M_y) of the model: ``base`` (the blade-element loads at ``reference`` =
+        x_o(t)) plus D (x - x_o(t)); floats or arrays (B,), the one formula of the stepper and
+        the aero node."""
+        u0, w0, q0 = reference
+        du, dw, dq = u - u0, w - w0, q - q0
+        d = self.derivatives_si
+        return tuple(b + d[i, 0] * du + d[i, 1] * dw + d[i, 2] * dq for i, b in enumerate(base))
 
 
 def paper_derivative_matrix_si(insect_name: str, scales: ReferenceScales) -> np.ndarray:
@@ -114,3 +127,45 @@ def with_uniform_inflow(system, trim, derivative_result):
     shift = InflowShift(float(trim.induced_velocity_m_s), (float(su), float(sw), float(sq) * sc.velocity_m_s * sc.time_s),
                         tuple(float(v) for v in disk.normal_up))
     return dataclasses.replace(system, inflow_shift=shift)
+
+
+def simulation_inflow(spec: str, aero: str = "blade_element"):
+    """The inflow of the wingbeat-resolved simulation (``simulate|identify|launch --inflow``, the
+    aero node's ``inflow``): ``none`` or ``uniform[:K]``; ValueError naming the reason otherwise
+    (``local`` has no wingbeat-resolved form; ``paper_derivatives`` takes the paper's derivatives
+    as they are, so no inflow with it)."""
+    from insect_aero.inflow import inflow_from_spec
+    model = inflow_from_spec(spec)
+    if model.name == "local":
+        raise ValueError(f"inflow {spec!r}: the wingbeat-resolved simulation takes none or uniform[:K]")
+    if model.active and aero == "paper_derivatives":
+        raise ValueError(f"inflow {spec!r}: paper_derivatives takes the paper's derivatives as they are")
+    return model
+
+
+def check_aero(aero: str, insect_name: str) -> None:
+    """ValueError unless ``aero`` is a model the simulation has for this insect (the paper's Table 3
+    exists for the four paper insects only, by built-in name)."""
+    if aero not in AERO_MODELS:
+        raise ValueError(f"unknown aero model {aero!r}: choose one of {', '.join(AERO_MODELS)}")
+    if aero == "paper_derivatives" and insect_name not in PAPER_INSECTS:
+        raise ValueError(f"paper_derivatives: the paper has no Table 3 for {insect_name!r} "
+                         f"(paper insects: {', '.join(PAPER_INSECTS)})")
+
+
+def with_load_model(system, trim, aero: str = "blade_element", paper_name: str | None = None,
+                    scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_STRATEGY):
+    """The body + wing ``system`` of ``trim`` with the loads the simulation runs: the uniform
+    inflow when ``trim`` was solved with it (``with_uniform_inflow``), the ``paper_derivatives``
+    loads about the blade-element periodic orbit of ``scheme``/``load_mode``. One construction
+    for ``simulate``, ``identify`` and every node of the graph (``graph/sim_setup.py``), so the
+    bus and the in-process runs integrate the same model."""
+    check_aero(aero, paper_name or system.insect.name)
+    if trim.inflow.active:
+        if aero == "paper_derivatives":
+            raise ValueError("paper_derivatives takes the paper's derivatives as they are: no inflow with it")
+        system = with_uniform_inflow(system, trim, compute_derivatives(system.insect, trim))
+    if aero == "paper_derivatives":
+        orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
+        system = with_paper_derivatives(system, orbit, paper_name or system.insect.name)
+    return system

@@ -21,7 +21,7 @@ from insect_stability.trim import solve_trim
 from insect_sim.dynamics.disturbances import apply_disturbance
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
 from insect_sim.dynamics.orbit import PeriodicOrbit, find_periodic_orbit, scheme_strategy
-from insect_sim.dynamics.paper_loads import AERO_MODELS, with_paper_derivatives, with_uniform_inflow
+from insect_sim.dynamics.paper_loads import check_aero, with_load_model
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, Progress, simulate
 
 #: initial disturbances of the identification runs (non-dimensional; well inside the linear range)
@@ -89,25 +89,18 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
     ``paper_loads`` with the paper's Table 3 for ``paper_name`` (default: the insect's name),
     and A from Table 3 as the reference. ``inflow`` (an ``insect_aero.inflow.InflowModel``,
     uniform only): trim, derivatives and the simulated loads with that induced velocity."""
-    if aero not in AERO_MODELS:
-        raise ValueError(f"unknown aero model {aero!r} (choose {', '.join(AERO_MODELS)})")
     say = progress if progress is not None else (lambda message: None)
     active = inflow is not None and inflow.active
     if active and aero == "paper_derivatives":
         raise ValueError("paper_derivatives takes the paper's derivatives as they are: no --inflow with it")
+    check_aero(aero, paper_name or insect.name)
     trim = (solve_trim(insect, inflow=inflow) if active else solve_trim(insect)).require()
     system = make_system(insect, trim.kinematics, steps_per_wingbeat)
     sc = system.scales
-    if active:
-        result = compute_derivatives(insect, trim)
-        system = with_uniform_inflow(system, trim, result)
     if aero == "paper_derivatives":
-        a_der = paper_system_matrix(paper_name or insect.name, sc)
         say(f"{insect.name}: shooting for the blade-element orbit (the periodic part of the loads)")
-        system = with_paper_derivatives(system, find_periodic_orbit(system, scheme=scheme, load_mode=load_mode),
-                                        paper_name or insect.name)
-    else:
-        a_der, _ = derivative_matrix(insect, trim)
+    system = with_load_model(system, trim, aero, paper_name, scheme, load_mode)
+    a_der = reference_matrix(insect, trim, aero, paper_name)
     ev_der = np.linalg.eigvals(a_der)
     say(f"{insect.name}: trim and derivatives done; shooting for the periodic orbit ({aero})")
     orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
@@ -137,6 +130,16 @@ def rigid_body_test(insect: InsectParams, steps_per_wingbeat: int = 64, scheme: 
     return RigidBodyTest(insect.name, insect.wingbeat_frequency_hz, wingbeats, orbit, a_der, ev_der,
                          {"stroboscopic": strobe, "equation-error": eqerr}, ev_f, sc,
                          [r.status for r in runs], aero, inflow.label if active else "none")
+
+
+def reference_matrix(insect: InsectParams, trim, aero: str = "blade_element", paper_name: str | None = None) -> np.ndarray:
+    """A (Eq. 28, U/c) that an identification of the simulated model is compared with: the
+    paper's (Table 3) for ``paper_derivatives``, else the blade-element derivatives' at ``trim``
+    (with its inflow). Used by ``identify``, ``simulate`` and the estimator node."""
+    if aero == "paper_derivatives":
+        from insect_aero.nondim import reference_scales
+        return paper_system_matrix(paper_name or insect.name, reference_scales(insect))
+    return derivative_matrix(insect, trim)[0]
 
 
 def paper_system_matrix(paper_name: str, scales) -> np.ndarray:

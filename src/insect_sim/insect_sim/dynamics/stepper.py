@@ -142,9 +142,7 @@ def _pair_loads(system: BodyWingSystem, cols: _Columns, t_s: float, u, w, q) -> 
         # paper_derivatives: blade-element loads on the reference orbit + D (x - x_o(t))
         u0, w0, q0 = dl.reference(t_s)
         base = pair_longitudinal_loads(right_wing_load_array(system.model, geometry, _FLOATS.motion_rows(u0, w0, q0)))
-        du, dw, dq = u - u0, w - w0, q - q0
-        d = dl.derivatives_si
-        fx, fz, my = ((b[0] + d[i, 0] * du + d[i, 1] * dw + d[i, 2] * dq) for i, b in enumerate(base))
+        fx, fz, my = dl.loads([b[0] for b in base], (u0, w0, q0), u, w, q)
         if cols is _FLOATS:
             return float(fx), float(fz), float(my)
         return np.asarray(fx, dtype=float), np.asarray(fz, dtype=float), np.asarray(my, dtype=float)

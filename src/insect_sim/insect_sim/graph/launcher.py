@@ -354,12 +354,15 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
-                reset_on_divergence: bool = False, clock_monitor: str | None = None) -> list[NodeSpec]:
+                reset_on_divergence: bool = False, clock_monitor: str | None = None,
+                inflow: str = "none", aero: str = "blade_element") -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
-    dynamics node waits for before step 0, e.g. a test or a user's monitor."""
-    sim = {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "load_mode": load_mode}
+    dynamics node waits for before step 0, e.g. a test or a user's monitor. ``inflow`` and
+    ``aero``: the load model (graph/sim_setup.py), given to every node that needs it."""
+    sim = {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "load_mode": load_mode, "inflow": inflow}
+    model = {"inflow": inflow, "aero": aero}
     rec = 1 if record else 0
     specs = []
     if record:
@@ -373,13 +376,13 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                                              "required_subscribers": [
             f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]})))
     specs.append(NodeSpec("aero", node_command(
-        "insect_sim.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec, "required_subscribers": [
+        "insect_sim.nodes.aero_node", {**sim, **model, "min_subscribers": 1 + rec, "required_subscribers": [
             f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]})))
     if estimator:
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_sim.nodes.estimator_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method})))
-    dyn = {**sim, "max_steps": max_steps,
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method, **model})))
+    dyn = {**sim, **model, "max_steps": max_steps,
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,

@@ -6,12 +6,14 @@ from dataclasses import dataclass
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
+from insect_aero.inflow import NO_INFLOW, InflowModel
 from insect_aero.insects import InsectParams, load_insect
 from insect_aero.nondim import ReferenceScales
 from insect_sim.graph.process import ParameterError, parameter_value
 from insect_stability.trim import TrimError, TrimResult, solve_trim
 
 from insect_sim.dynamics.body_wing import BodyWingSystem, make_system
+from insect_sim.dynamics.paper_loads import AERO_MODELS, check_aero, simulation_inflow, with_load_model
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY, HELD_STRATEGIES
 from insect_sim.graph.contract import DEFAULT_INSECT, DEFAULT_STEPS_PER_WINGBEAT
 
@@ -20,27 +22,44 @@ from insect_sim.graph.contract import DEFAULT_INSECT, DEFAULT_STEPS_PER_WINGBEAT
 class SimulationSetup:
     insect: InsectParams
     trim: TrimResult
+    #: the body + wing system with the loads the graph runs (``paper_loads.with_load_model``)
     system: BodyWingSystem
     load_mode: str
+    inflow: InflowModel = NO_INFLOW
+    aero: str = "blade_element"
 
     @property
     def scales(self) -> ReferenceScales:
         return self.system.scales
 
 
-def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str) -> SimulationSetup:
-    """The setup of the simulation nodes; a bad value raises ParameterError naming it."""
+def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str, inflow: str = "none",
+                aero: str = "blade_element", loads: bool = True) -> SimulationSetup:
+    """The setup of the simulation nodes; a bad value raises ParameterError naming it.
+
+    ``inflow`` (``none`` or ``uniform[:K]``) sets the trim and, with ``loads``, the induced
+    velocity of the loads; ``aero`` (``blade_element`` or ``paper_derivatives``) the load model.
+    ``loads=False``: the trim kinematics only (the kinematics node), no derivative series or
+    shooting. The construction is ``simulate``'s (``insect_sim.dynamics.paper_loads``)."""
     if load_mode not in HELD_STRATEGIES:
         raise ParameterError(f"parameter load_mode: {load_mode!r} is not one of {', '.join(HELD_STRATEGIES)}")
+    with parameter_value("aero"):
+        check_aero(aero, insect_name)
+    with parameter_value("inflow"):
+        model = simulation_inflow(inflow, aero)
     with parameter_value("insect"):
         insect = load_insect(insect_name)
     with parameter_value("insect", TrimError):
-        trim = solve_trim(insect).require()
-    return SimulationSetup(insect, trim, make_system(insect, trim.kinematics, steps_per_wingbeat), load_mode)
+        trim = solve_trim(insect, inflow=model).require()
+    system = make_system(insect, trim.kinematics, steps_per_wingbeat)
+    if loads:
+        system = with_load_model(system, trim, aero, insect_name, "coupled", load_mode)
+    return SimulationSetup(insect, trim, system, load_mode, model, aero)
 
 
-def declare_simulation_parameters(node) -> SimulationSetup:
-    """Declare ``insect``, ``steps_per_wingbeat`` and ``load_mode`` (read-only) and build the setup.
+def declare_simulation_parameters(node, loads: bool = True) -> SimulationSetup:
+    """Declare ``insect``, ``steps_per_wingbeat``, ``load_mode``, ``inflow`` and (with ``loads``)
+    ``aero`` (all read-only) and build the setup.
 
     Invalid values raise (the node does not start) with a message naming the parameter.
     """
@@ -48,7 +67,25 @@ def declare_simulation_parameters(node) -> SimulationSetup:
     steps = declare_steps_per_wingbeat(node)
     mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
         description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}", read_only=True)).value
-    return build_setup(insect, steps, mode)
+    inflow = declare_inflow(node)
+    aero = declare_aero(node) if loads else "blade_element"
+    return build_setup(insect, steps, mode, inflow, aero, loads=loads)
+
+
+def declare_inflow(node) -> str:
+    """Declare the read-only ``inflow`` parameter (trim, derivatives and loads of the graph)."""
+    return node.declare_parameter("inflow", "none", ParameterDescriptor(
+        description="induced velocity: none (air at rest) or uniform[:K] (actuator disk, Ellington's "
+                    "induced-power factor K, default 1; quasi-steady in the body state; docs/physics.md)",
+        read_only=True)).value
+
+
+def declare_aero(node) -> str:
+    """Declare the read-only ``aero`` parameter (the load model of the graph)."""
+    return node.declare_parameter("aero", "blade_element", ParameterDescriptor(
+        description=f"load model: one of {AERO_MODELS} (paper_derivatives: blade-element loads on the "
+                    "periodic orbit plus the paper's Table 3 derivatives times the deviation; paper insects only)",
+        read_only=True)).value
 
 
 def declare_insect(node) -> str:

@@ -18,15 +18,14 @@ from rclpy.node import Node
 
 from insect_msgs.msg import AeroLoads, BodyState, LoadComponents, WingKinematics, WingLoads
 
-from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads, wing_model
-from insect_aero.insects import load_insect
-from insect_aero.nondim import reference_scales
+from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads
 from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
-from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
-from insect_sim.graph.sim_setup import declare_insect
+from insect_sim.dynamics.stepper import kinematics_time_s
+from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 
 #: phases whose geometry is kept (a wingbeat has steps_per_wingbeat of them)
@@ -52,15 +51,17 @@ def fill_wing_loads(out: WingLoads, b: WingLoadBreakdown) -> WingLoads:
 class AeroNode(Node):
     def __init__(self, **kwargs):
         super().__init__("aero", **kwargs)
-        insect_name = declare_insect(self)
+        # the load model (inflow, aero) and the time step it needs: the same setup as the
+        # dynamics node's, so both integrate one model
+        self._setup = declare_simulation_parameters(self)
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
                 read_only=True)).value
-        with parameter_value("insect"):
-            self._insect = load_insect(insect_name)
-        self._model = wing_model(self._insect)
-        self._scales = reference_scales(self._insect)
+        self._insect = self._setup.insect
+        self._system = self._setup.system
+        self._model = self._system.model
+        self._scales = self._setup.scales
         self._pending_kin: dict[int, WingKinematics] = {}
         self._geometry_cache: dict[tuple, object] = {}
         self._pending_state: dict[int, BodyState] = {}
@@ -77,7 +78,8 @@ class AeroNode(Node):
         self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
         self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._ready = False
-        self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips")
+        self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips; "
+                               f"aero {self._setup.aero}, inflow {self._setup.inflow.label}")
 
     def _on_kinematics(self, msg: WingKinematics) -> None:
         self._pending_kin[msg.step_index] = msg
@@ -119,7 +121,8 @@ class AeroNode(Node):
         return geometry
 
     def compute(self, kin: WingKinematics, state: BodyState) -> AeroLoads:
-        body = BodyMotion(np.array([state.u_m_s]), np.array([state.w_m_s]), np.array([state.q_rad_s]))
+        u, w, q, reference = self._blade_element_motion(state)
+        body = BodyMotion(np.array([u]), np.array([w]), np.array([q]))
         right = wing_loads(self._model, self._geometry(kin.right), body)
         pair = right.both_wings()
         out = self._out             # reused: publish() serialises it at once
@@ -129,13 +132,42 @@ class AeroNode(Node):
         fill_wing_loads(out.right, right)
         fill_wing_loads(out.left, right.mirrored())
         f, m = pair.total.force_n[0], pair.total.moment_nm[0]
-        w = self._wrench
-        w.header.stamp = state.header.stamp
-        fill_wrench_ros(w.wrench, f, m)
+        if reference is not None:
+            f, m = self._paper_total(f, m, reference, state)
+            _fill_components(out.total.total, Loads(f[None, :], m[None, :]))
+        wrench = self._wrench
+        wrench.header.stamp = state.header.stamp
+        fill_wrench_ros(wrench.wrench, f, m)
         out.force_x_nd = float(f[0]) / self._scales.force_n
         out.force_z_nd = float(f[2]) / self._scales.force_n
         out.moment_y_nd = float(m[1]) / self._scales.moment_nm
         return out
+
+
+    def _blade_element_motion(self, state: BodyState):
+        """(u, w, q) of the blade-element loads and the paper model's reference state x_o(t)
+        (None for blade_element), as the in-process stepper takes them
+        (``insect_sim.dynamics.stepper``): the state the strips see with the uniform inflow
+        (``InflowShift.shifted``), x_o at the step's kinematics time with paper_derivatives."""
+        u, w, q = state.u_m_s, state.w_m_s, state.q_rad_s
+        system = self._system
+        if system.deviation_loads is not None:
+            reference = system.deviation_loads.reference(
+                kinematics_time_s(system, state.step_index, self._setup.load_mode))
+            return (*reference, reference)
+        if system.inflow_shift is not None:
+            u, w = system.inflow_shift.shifted(u, w, q)
+        return u, w, q, None
+
+    def _paper_total(self, f, m, reference, state: BodyState):
+        """The pair's force and moment of paper_derivatives: the blade-element loads on the
+        reference orbit plus the paper's derivatives times the deviation (``DeviationLoads.loads``);
+        the per-wing and per-part fields stay the blade-element loads on the reference orbit."""
+        fx, fz, my = self._system.deviation_loads.loads((f[0], f[2], m[1]), reference, state.u_m_s,
+                                                        state.w_m_s, state.q_rad_s)
+        f, m = f.copy(), m.copy()
+        f[0], f[2], m[1] = fx, fz, my
+        return f, m
 
 
 def main(args=None) -> int:

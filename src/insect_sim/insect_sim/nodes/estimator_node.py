@@ -4,7 +4,9 @@ enough data) on ``/insect/stability/identified``, with the fit quality and a con
 A body state with status "diverged" (the dynamics node's last, when the run diverged) ends
 the estimate: the last report is republished with ``converged`` false, and no later one is
 converged. The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
-code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
+code as ``insect-hover analyze``; with ``aero`` paper_derivatives the paper's Table 3, with
+``inflow`` uniform the derivatives of that inflow model: what ``identify`` compares with) go to
+``/insect/stability/derivatives`` (latched).
 
 A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
 :func:`insect_stability.linear_model.analyse_matrix`.
@@ -25,12 +27,13 @@ from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
-from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
+from insect_sim.graph.sim_setup import declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
+from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
+from insect_sim.dynamics.rigid_body_check import reference_matrix
 from insect_aero.nondim import reference_scales
 from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
 
-from insect_stability.derivatives import compute_derivatives
-from insect_stability.linear_model import EigenAnalysis, analyse_matrix, system_matrix
+from insect_stability.linear_model import EigenAnalysis, analyse_matrix
 from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
                                              METHODS, OnlineEstimator)
 from insect_stability.trim import TrimError, solve_trim
@@ -79,14 +82,20 @@ class EstimatorNode(Node):
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
         if method not in METHODS:
             raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
+        inflow_spec, aero = declare_inflow(self), declare_aero(self)
+        with parameter_value("aero"):
+            check_aero(aero, insect_name)
+        with parameter_value("inflow"):
+            inflow = simulation_inflow(inflow_spec, aero)
         with parameter_value("insect"):
             self._insect = load_insect(insect_name)
         self._scales = reference_scales(self._insect)
         with parameter_value("insect", TrimError):
-            trim = solve_trim(self._insect).require()
-        derivatives = compute_derivatives(self._insect, trim).derivatives
-        self._derivative_analysis = analyse_matrix(system_matrix(derivatives, self._scales), self._scales,
-                                                   source="derivatives")
+            trim = solve_trim(self._insect, inflow=inflow).require()
+        # the A the simulated model's identification is compared with (identify's): the paper's
+        # Table 3 for paper_derivatives, else the derivatives at the trim of the inflow model
+        self._derivative_analysis = analyse_matrix(reference_matrix(self._insect, trim, aero, insect_name),
+                                                   self._scales, source="derivatives")
         self._estimator = OnlineEstimator(spw, self._scales.wingbeat_period_nd, method=method, min_events=min_events,
                                           tolerance=tolerance, range_nd=range_nd)
         self._spw = spw

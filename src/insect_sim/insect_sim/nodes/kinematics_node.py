@@ -33,7 +33,8 @@ from insect_sim.graph.sim_setup import declare_simulation_parameters
 class KinematicsNode(Node):
     def __init__(self, **kwargs):
         super().__init__("wing_kinematics", **kwargs)
-        self.setup = declare_simulation_parameters(self)
+        # the trim kinematics (of the inflow model); the loads are the aero node's
+        self.setup = declare_simulation_parameters(self, loads=False)
         self._lead = self.declare_parameter(
             "lead_steps", 2, ParameterDescriptor(
                 description="steps published ahead of /clock (pipelining; values are unaffected)",
