@@ -279,6 +279,18 @@ for cmd in ('simulate', 'identify'):
     add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
                                      'hoverfly'), r"--inflow: .*paper's derivatives as they are")
 
+# --inflow / --aero of the bus graph (launch, demo): the same checks, before any process or file
+for cmd, base in (('launch', ('launch', '--no-estimator', '--quiet')), ('demo', ('demo', '--out', '{tmp}/d'))):
+    keep = {'not_written': ('d',)} if cmd == 'demo' else {}
+    add(f'{cmd}-inflow-local', (*base, '--inflow', 'local'), r"--inflow: .*takes none or uniform", **keep)
+    add(f'{cmd}-inflow-unknown', (*base, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'", **keep)
+    add(f'{cmd}-inflow-k', (*base, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor', **keep)
+    add(f'{cmd}-inflow-with-paper', (*base, '--inflow', 'uniform', '--aero', 'paper_derivatives'),
+        r"--inflow: .*paper's derivatives as they are", **keep)
+    add(f'{cmd}-aero-unknown', (*base, '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'", **keep)
+    add(f'{cmd}-aero-not-paper-insect', (*base, '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+        r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'", **keep)
+
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')
 TRIM = rf'{YAML_FILE}: no hovering trim for hoverfly: best residuals'
@@ -515,7 +527,25 @@ add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*posit
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
-for node in ('kinematics_node', 'dynamics_node'):
+# the load-model parameters (graph/sim_setup.py): inflow on every node, aero on those that run the loads
+for node in NODES:
+    add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
+        r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
+        how='node')
+    add(f'node-{node}-inflow-k', (node, '--ros-args', '-p', 'inflow:=uniform:9'),
+        r"ERROR.*parameter inflow: inflow 'uniform:9': induced_power_factor must be in \[0\.5, 3\]", how='node')
+    add(f'node-{node}-inflow-number', (node, '--ros-args', '-p', 'inflow:=1.5'),
+        r'ERROR.*parameter inflow: ', how='node')
+for node in ('dynamics_node', 'aero_node', 'estimator_node'):
+    add(f'node-{node}-aero-unknown', (node, '--ros-args', '-p', 'aero:=cfd'),
+        r"ERROR.*parameter aero: unknown aero model 'cfd'", how='node')
+    add(f'node-{node}-aero-not-paper-insect', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                               '-p', 'insect:=bumblebee'),
+        r"ERROR.*parameter aero: paper_derivatives: the paper has no Table 3 for 'bumblebee'", how='node')
+    add(f'node-{node}-aero-with-inflow', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                          '-p', 'inflow:=uniform'),
+        r"ERROR.*parameter inflow: .*paper_derivatives takes the paper's derivatives as they are", how='node')
+for node in ('kinematics_node', 'dynamics_node', 'aero_node'):
     add(f'node-{node}-steps-4', (node, '--ros-args', '-p', 'steps_per_wingbeat:=4'),
         r'ERROR.*parameter steps_per_wingbeat: ', how='node')
     add(f'node-{node}-load-mode', (node, '--ros-args', '-p', 'load_mode:=bogus'),
@@ -532,6 +562,8 @@ add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 
     r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
 add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
+add('executable-aero-inflow-local', ('aero_node', '--ros-args', '-p', 'inflow:=local'),
+    r"ERROR.*parameter inflow: inflow 'local'", how='executable')
 add('node-dynamics-script-not-json', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=nojson'),
     r'ERROR.*parameter disturbance_script: disturbance_script is not valid JSON', how='node')
 add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=[{'),
