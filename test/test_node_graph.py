@@ -430,3 +430,62 @@ def test_bus_with_uniform_inflow_reproduces_the_simulation(ros_env, ros_context)
     # the inflow is in the run: the air-at-rest model's orbit differs from it at the first state
     plain = find_periodic_orbit(build_setup("hoverfly", SPW, "midpoint").system, scheme="coupled")
     assert np.max(np.abs(plain.samples[0, :3] - bus[0, :3])) > 1e-3 * np.max(np.abs(bus[:, :3]))
+
+
+def _model_parameters(**model):
+    from rclpy.parameter import Parameter
+    return [Parameter("insect", value="hoverfly"), Parameter("steps_per_wingbeat", value=SPW),
+            *(Parameter(k, value=v) for k, v in model.items())]
+
+
+def test_aero_node_loads_are_the_simulations_for_each_model(ros_context):
+    """The aero node's wrench for a step equals ``stepper.pair_loads`` of the same model (the
+    in-process loads), off the orbit too, for every load model; the breakdown's total is it."""
+    from insect_msgs.msg import BodyState
+
+    from insect_sim.dynamics.stepper import pair_loads
+    from insect_sim.graph.convert import longitudinal_loads_from_wrench
+    from insect_sim.nodes.aero_node import AeroNode
+    from insect_sim.nodes.kinematics_node import KinematicsNode
+    for model in ({}, {"inflow": "uniform:1.2"}, {"aero": "paper_derivatives"}):
+        aero = AeroNode(context=ros_context, parameter_overrides=_model_parameters(**model))
+        kin = KinematicsNode(context=ros_context, parameter_overrides=_model_parameters(
+            **{k: v for k, v in model.items() if k == "inflow"}))
+        try:
+            system = aero._system
+            step = 3 * SPW + 5
+            kin._prepare_batch(step, size=1)
+            y = np.array(find_periodic_orbit(system, scheme="coupled").samples[5]) + [0.02, -0.01, 0.3, 0, 0, 0]
+            state = BodyState(step_index=step, u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]))
+            out = aero.compute(kin._batch[step], state)
+            expected = pair_loads(system, kinematics_time_s(system, step, "midpoint"), y)
+            got = longitudinal_loads_from_wrench(aero._wrench.wrench)
+            assert np.allclose(got, expected, rtol=1e-13, atol=0), (model, got, expected)
+            total = out.total.total
+            assert np.allclose((total.force_n.x, total.force_n.z, total.moment_nm.y), expected, rtol=1e-13, atol=0)
+        finally:
+            aero.destroy_node()
+            kin.destroy_node()
+
+
+def test_estimator_reference_is_the_models_a(ros_context):
+    """The estimator's derivative-based A (the bag's reference for analyze-bag and the report) is
+    the A that identify compares with: Table 3's for paper_derivatives, the inflow model's
+    derivatives with an inflow."""
+    from insect_aero.inflow import InflowModel
+    from insect_aero.insects import load_insect
+    from insect_stability.trim import solve_trim
+
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix, paper_system_matrix
+    from insect_sim.nodes.estimator_node import EstimatorNode
+    insect = load_insect("hoverfly")
+    expected = {"paper": paper_system_matrix("hoverfly", build_setup("hoverfly", SPW, "midpoint").scales),
+                "uniform": derivative_matrix(insect, solve_trim(insect, inflow=InflowModel("uniform")))[0],
+                "none": derivative_matrix(insect)[0]}
+    for key, model in (("paper", {"aero": "paper_derivatives"}), ("uniform", {"inflow": "uniform"}), ("none", {})):
+        node = EstimatorNode(context=ros_context, parameter_overrides=_model_parameters(**model))
+        try:
+            assert np.allclose(node._derivative_analysis.system_matrix_nd, expected[key], rtol=1e-12, atol=0), key
+        finally:
+            node.destroy_node()
+    assert not np.allclose(expected["uniform"], expected["none"], rtol=0.05)
