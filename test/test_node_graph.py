@@ -376,11 +376,11 @@ def _assert_same_run(bus, ref):
 
 
 #: the bus estimator's identified eigenvalues against those of A from the paper's Table 3, with
-#: the paper's own derivatives in the loads. Measured: 0.3-0.7 % per mode (hoverfly, 32 steps, four
-#: 10-wingbeat segments of 0.005; docs/node_graph.md), of which the rigid-body approximation is
-#: 0.3 % (identify --aero paper_derivatives) and the rest the short segments; three times that.
-#: The blade-element model's own eigenvalues are 30-90 % from Table 4 (tested below: the bound
-#: tells the two apart).
+#: the paper's own derivatives in the loads. Measured: 0.6 % largest (hoverfly, 32 steps, four
+#: 10-wingbeat segments of 0.005); at 64 steps 0.28 %, the rigid-body gap of identify --aero
+#: paper_derivatives (docs/node_graph.md), so the rest is the coarser step; three times that.
+#: The blade-element model's own eigenvalues are 13 % (mode 1) to 128 % (mode 3) from them
+#: (tested below: the bound tells the two models apart).
 PAPER_MODE_TOLERANCE = 0.02
 
 
