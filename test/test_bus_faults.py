@@ -189,6 +189,7 @@ class _Probe:
     def close(self):
         self._stop.set()
         self._thread.join(timeout=5)
+        self.executor.shutdown()     # else the executor keeps the context's participant on the domain
         self.node.destroy_node()
 
 

@@ -274,6 +274,7 @@ def test_every_message_and_the_service_round_trip(ros_context, echo_server, wait
         'at_step': request.at_step, 'description': request.description}
     assert response.event_id == 1000 + 3
     assert response.effective_step == request.at_step + 1
+    executor.shutdown()
     node.destroy_node()
 
 

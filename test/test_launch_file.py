@@ -136,6 +136,7 @@ def test_ros2_launch_runs_the_graph(ros_env, ros_context, child_process):
             assert time.monotonic() - since < HANG_GUARD_S, child.output()
             assert child.popen.poll() is None, child.output()
     finally:
+        executor.shutdown()
         node.destroy_node()
     import signal
     child.send(signal.SIGINT)

@@ -93,6 +93,9 @@ class BusProbe:
     def close(self):
         self._stop.set()
         self._thread.join(timeout=5)
+        # else the executor keeps the context's participant, with this reliable reader nobody
+        # takes from, on the domain: a later graph there waits for it (support/rclpy_context.py)
+        self.executor.shutdown()
         self.node.destroy_node()
 
 

@@ -77,6 +77,7 @@ def test_tf_tree_on_the_bus(ros_env, ros_context):
     finally:
         stop.set()
         spinner.join(timeout=5)
+        executor.shutdown()
         node.destroy_node()
 
     # /tf_static: both hinges, fixed, from base_link

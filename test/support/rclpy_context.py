@@ -4,7 +4,9 @@
 carried, alive on the domain until the context object is destroyed (measured: a node destroyed
 and its context shut down is still listed by another process). A later test that gets the same
 domain id would then meet that participant, e.g. a reliable subscriber nobody reads any more,
-which a lock-step publisher waits for."""
+which a lock-step publisher waits for. An executor made on the context keeps the participant
+alive the same way: shut it down (``executor.shutdown()``) before the context (measured: without
+it, the node is still listed after ``close_context``; with it, not)."""
 
 
 def close_context(context) -> None:

@@ -75,6 +75,7 @@ class _Subscriber:
         spin_until(self.executor, predicate, timeout_s, what)
 
     def close(self):
+        self.executor.shutdown()
         self.node.destroy_node()
         close_context(self.context)
 
