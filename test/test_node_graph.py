@@ -24,6 +24,10 @@ import numpy as np
 from insect_sim.graph.contract import (qualified, LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
                                      TOPIC_STATE)
 from insect_sim.graph.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph, ros_param
+from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, apply_request, parse_request
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.stepper import kinematics_time_s
+from insect_sim.graph.sim_setup import build_setup
 from support.reference import in_process_states
 
 SPW = 32
@@ -89,6 +93,9 @@ class BusProbe:
     def close(self):
         self._stop.set()
         self._thread.join(timeout=5)
+        # else the executor keeps the context's participant, with this reliable reader nobody
+        # takes from, on the domain: a later graph there waits for it (support/rclpy_context.py)
+        self.executor.shutdown()
         self.node.destroy_node()
 
 
@@ -297,3 +304,169 @@ def test_launch_inject_converge_shut_down(ros_env, ros_context):
     assert np.max(rel) < 0.05, (expected, identified)
     # every node shut down cleanly on the launcher's SIGINT
     assert result.exit_code == 128 + 2 and all(code == 0 for code in result.exit_codes.values()), result
+
+
+# ---------------------------------------------------------------- the load models on the bus
+
+def _simulated_run(setup, steps, script):
+    """The same run with the in-process simulation that ``simulate|identify --inflow/--aero``
+    integrate (``stepper.simulate`` on the system of ``build_setup``), restarted at each scripted
+    disturbance (applied as the dynamics node applies it)."""
+    from insect_sim.dynamics.stepper import simulate
+    system, dt = setup.system, setup.system.dt_s
+    orbit = find_periodic_orbit(system, scheme="coupled", load_mode=setup.load_mode)
+    limits = DisturbanceLimits()
+    due = {e["at_step"]: parse_request(list(e["values"]), list(e["values"].values()), limits, system,
+                                       e["at_step"] * dt) for e in script}
+    y, k, out = np.array(orbit.samples[0], dtype=float), 0, []
+    for end in sorted({s for s in due if 0 < s < steps} | {steps}):
+        if k in due:
+            y = apply_request(system, y, k * dt, due[k], orbit.samples[k % system.steps_per_wingbeat])
+        run = simulate(system, y, steps=end - k, strategy=setup.load_mode, t0_s=k * dt)
+        assert run.steps_completed == end - k, run.message
+        out.extend(run.states[:-1])
+        y, k = np.array(run.states[-1]), end
+    out.append(y)
+    return np.array(out)
+
+
+def _bus_run(ros_env, ros_context, steps, script, estimator, **model):
+    """States and identified reports of one graph run with the load model ``model``."""
+    specs = _graph("hoverfly", SPW, steps, script, estimator=estimator, extra_state_subscribers=1, **model)
+    probe = BusProbe(ros_context)
+    launcher, thread, box = _run_launcher(specs, ros_env)
+    try:
+        result = _join(thread, box, "the run to end")
+        assert result.exit_code == 0, result.message
+        _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
+              progress=lambda: len(probe.states))
+    finally:
+        probe.close()
+        if thread.is_alive():
+            launcher.stop()
+    assert sorted(probe.states) == list(range(steps + 1)), "a body state was dropped"
+    states = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
+                       for _, m in sorted(probe.states.items())])
+    return states, probe.reports
+
+
+def _assert_same_run(bus, ref):
+    scale = np.max(np.abs(ref), axis=0)
+    # the same library functions on the same floats in both: 1e-12 is the issue's bound
+    assert np.max(np.abs(bus - ref) / scale) < 1e-12, np.max(np.abs(bus - ref) / scale)
+
+
+#: the bus estimator's identified eigenvalues against those of A from the paper's Table 3, with
+#: the paper's own derivatives in the loads. Measured: 0.6 % largest (hoverfly, 32 steps, four
+#: 10-wingbeat segments of 0.005); at 64 steps 0.28 %, the rigid-body gap of identify --aero
+#: paper_derivatives (docs/node_graph.md), so the rest is the coarser step; three times that.
+#: The blade-element model's own eigenvalues are 13 % (mode 1) to 128 % (mode 3) from them
+#: (tested below: the bound tells the two models apart).
+PAPER_MODE_TOLERANCE = 0.02
+
+
+def test_bus_with_paper_derivatives_reproduces_the_simulation_and_table4(ros_env, ros_context):
+    from insect_aero.insects import load_insect
+    from insect_stability.identification import match_eigenvalues
+    from insect_stability.paper import eigen_from_paper_derivatives
+    from insect_sim.graph.launcher import identification_script
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix
+
+    script = identification_script(SPW, 10, 0.005)
+    steps = 41 * SPW
+    bus, reports = _bus_run(ros_env, ros_context, steps, script, True, aero="paper_derivatives")
+    setup = build_setup("hoverfly", SPW, "midpoint", aero="paper_derivatives")
+    _assert_same_run(bus, _simulated_run(setup, steps, script))
+
+    final = reports[-1]
+    assert final.converged and final.fit_quality > 0.99, final
+    identified = np.array([complex(m.real_uc, m.imag_uc) for m in final.modes] +
+                          [complex(m.real_uc, -m.imag_uc) for m in final.modes if m.imag_uc != 0])
+    paper = eigen_from_paper_derivatives("hoverfly")
+    table3 = np.asarray(paper.analysis.eigenvalues_uc)
+    _, rel = match_eigenvalues(table3, identified)
+    assert np.max(rel) < PAPER_MODE_TOLERANCE, (table3, identified)
+    # the printed Table 4: within the paper's own Table 3 -> 4 rounding tolerance (paper.py)
+    # plus the identification's
+    ours = {"mode1_real_Uc": max(identified, key=lambda v: v.imag).real,
+            "mode1_imag_Uc": max(identified, key=lambda v: v.imag).imag,
+            "mode2_Uc": min(v.real for v in identified if v.imag == 0),
+            "mode3_Uc": max(v.real for v in identified if v.imag == 0)}
+    for check in paper.checks:
+        if check.table == "table4" and check.quantity in ours:
+            value = ours[check.quantity]
+            assert abs(value - check.printed) <= check.tolerance + PAPER_MODE_TOLERANCE * abs(value), check
+    # the bound discriminates: the blade-element model's eigenvalues are far outside it
+    insect = load_insect("hoverfly")
+    _, rel_blade = match_eigenvalues(table3, np.linalg.eigvals(derivative_matrix(insect)[0]))
+    assert np.max(rel_blade) > 10 * PAPER_MODE_TOLERANCE
+
+
+def test_bus_with_uniform_inflow_reproduces_the_simulation(ros_env, ros_context):
+    steps = 12 * SPW
+    script = [{"at_step": 2 * SPW, "values": {"dw_nd": 0.004, "dq_nd": 0.002}}]
+    bus, _ = _bus_run(ros_env, ros_context, steps, script, False, inflow="uniform")
+    ref = _simulated_run(build_setup("hoverfly", SPW, "midpoint", inflow="uniform"), steps, script)
+    _assert_same_run(bus, ref)
+    # the inflow is in the run: the air-at-rest model's orbit differs from it at the first state
+    plain = find_periodic_orbit(build_setup("hoverfly", SPW, "midpoint").system, scheme="coupled")
+    assert np.max(np.abs(plain.samples[0, :3] - bus[0, :3])) > 1e-3 * np.max(np.abs(bus[:, :3]))
+
+
+def _model_parameters(**model):
+    from rclpy.parameter import Parameter
+    return [Parameter("insect", value="hoverfly"), Parameter("steps_per_wingbeat", value=SPW),
+            *(Parameter(k, value=v) for k, v in model.items())]
+
+
+def test_aero_node_loads_are_the_simulations_for_each_model(ros_context):
+    """The aero node's wrench for a step equals ``stepper.pair_loads`` of the same model (the
+    in-process loads), off the orbit too, for every load model; the breakdown's total is it."""
+    from insect_msgs.msg import BodyState
+
+    from insect_sim.dynamics.stepper import pair_loads
+    from insect_sim.graph.convert import longitudinal_loads_from_wrench
+    from insect_sim.nodes.aero_node import AeroNode
+    from insect_sim.nodes.kinematics_node import KinematicsNode
+    for model in ({}, {"inflow": "uniform:1.2"}, {"aero": "paper_derivatives"}):
+        aero = AeroNode(context=ros_context, parameter_overrides=_model_parameters(**model))
+        kin = KinematicsNode(context=ros_context, parameter_overrides=_model_parameters(
+            **{k: v for k, v in model.items() if k == "inflow"}))
+        try:
+            system = aero._system
+            step = 3 * SPW + 5
+            kin._prepare_batch(step, size=1)
+            y = np.array(find_periodic_orbit(system, scheme="coupled").samples[5]) + [0.02, -0.01, 0.3, 0, 0, 0]
+            state = BodyState(step_index=step, u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]))
+            out = aero.compute(kin._batch[step], state)
+            expected = pair_loads(system, kinematics_time_s(system, step, "midpoint"), y)
+            got = longitudinal_loads_from_wrench(aero._wrench.wrench)
+            assert np.allclose(got, expected, rtol=1e-13, atol=0), (model, got, expected)
+            total = out.total.total
+            assert np.allclose((total.force_n.x, total.force_n.z, total.moment_nm.y), expected, rtol=1e-13, atol=0)
+        finally:
+            aero.destroy_node()
+            kin.destroy_node()
+
+
+def test_estimator_reference_is_the_models_a(ros_context):
+    """The estimator's derivative-based A (the bag's reference for analyze-bag and the report) is
+    the A that identify compares with: Table 3's for paper_derivatives, the inflow model's
+    derivatives with an inflow."""
+    from insect_aero.inflow import InflowModel
+    from insect_aero.insects import load_insect
+    from insect_stability.trim import solve_trim
+
+    from insect_sim.dynamics.rigid_body_check import derivative_matrix, paper_system_matrix
+    from insect_sim.nodes.estimator_node import EstimatorNode
+    insect = load_insect("hoverfly")
+    expected = {"paper": paper_system_matrix("hoverfly", build_setup("hoverfly", SPW, "midpoint").scales),
+                "uniform": derivative_matrix(insect, solve_trim(insect, inflow=InflowModel("uniform")))[0],
+                "none": derivative_matrix(insect)[0]}
+    for key, model in (("paper", {"aero": "paper_derivatives"}), ("uniform", {"inflow": "uniform"}), ("none", {})):
+        node = EstimatorNode(context=ros_context, parameter_overrides=_model_parameters(**model))
+        try:
+            assert np.allclose(node._derivative_analysis.system_matrix_nd, expected[key], rtol=1e-12, atol=0), key
+        finally:
+            node.destroy_node()
+    assert not np.allclose(expected["uniform"], expected["none"], rtol=0.05)
