@@ -37,6 +37,7 @@ setup(
             'kinematics_node = insect_sim.nodes.kinematics_node:main',
             'aero_node = insect_sim.nodes.aero_node:main',
             'estimator_node = insect_sim.nodes.estimator_node:main',
+            'visualizer_node = insect_sim.nodes.visualizer_node:main',
             'dynamics_node = insect_sim.nodes.dynamics_node:main',
             'recorder = insect_sim.nodes.recorder_node:main',
             'player = insect_sim.nodes.player_node:main',

@@ -29,4 +29,5 @@ def generate_launch_description():
         Node(package="insect_sim", executable="estimator_node", name="stability_estimator",
              parameters=common),
         Node(package="insect_sim", executable="dynamics_node", name="dynamics", parameters=common),
+        Node(package="insect_sim", executable="visualizer_node", name="visualizer", parameters=common),
     ])

@@ -23,6 +23,8 @@ TOPIC_TF = "/tf"
 TOPIC_TF_STATIC = "/tf_static"
 TOPIC_IDENTIFIED = f"{NAMESPACE}/stability/identified"
 TOPIC_DERIVATIVE_MODES = f"{NAMESPACE}/stability/derivatives"
+#: visualization_msgs/MarkerArray of the body and wings (the visualizer node; latched)
+TOPIC_MARKERS = f"{NAMESPACE}/markers"
 SERVICE_INJECT = f"{NAMESPACE}/inject_disturbance"
 SERVICE_RESET = f"{NAMESPACE}/reset_to_trim"
 

@@ -336,7 +336,7 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
 def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | None = None) -> list[str]:
     """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics
     (``clock_monitor``: a progress monitor on /clock that must see the run from step 0)."""
-    from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
+    from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_MARKERS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
     readers = {TOPIC_STATE: ["aero"], TOPIC_CLOCK: ["wing_kinematics"], TOPIC_EVENTS: [], TOPIC_ODOM: [],
                TOPIC_TF: []}
     if estimator:
@@ -347,6 +347,8 @@ def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | No
             names.append(RECORDER_NODE_NAME)
     if clock_monitor:
         readers[TOPIC_CLOCK].append(clock_monitor)
+    if record:      # the visualizer's latched markers: in the bag before the run can end
+        readers[TOPIC_MARKERS] = [RECORDER_NODE_NAME]
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
 
 
@@ -355,7 +357,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
                 reset_on_divergence: bool = False, clock_monitor: str | None = None) -> list[NodeSpec]:
-    """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
+    """Node specs of the graph: kinematics, aero, dynamics, estimator, visualizer (and the recorder).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
     dynamics node waits for before step 0, e.g. a test or a user's monitor."""
@@ -366,7 +368,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ()),
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_WRENCH
+    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
@@ -379,11 +381,15 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_sim.nodes.estimator_node",
             {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method})))
+    specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect})))
     dyn = {**sim, "max_steps": max_steps,
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
            "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor),
+           # the publishers of the graph, the visualizer's (latched, once) among them
+           "required_publishers": [f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics",
+                                   f"{TOPIC_MARKERS}=visualizer"],
            "reset_on_divergence": reset_on_divergence}
     if step_timeout_s is not None:          # else the node's default
         dyn["step_timeout_s"] = step_timeout_s

@@ -268,8 +268,11 @@ class DynamicsNode(Node):
         for topic, names in self._required_subs.items():
             if topic in ours:
                 why = unmatched_endpoints(self, topic, ours[topic], names, "subscribers")
+            elif not (present := {i.node_name for i in self.get_subscriptions_info_by_topic(topic)}) >= set(names):
+                # another node's topic (the visualizer's latched markers): the named readers exist
+                why = f"subscribers of {topic}: no endpoint of {', '.join(sorted(set(names) - present))} yet"
             else:
-                why = f"required_subscribers: {topic} is not a topic of this node"
+                why = None
             if why:
                 missing.append(why)
         for topic, names in self._required_pubs.items():
