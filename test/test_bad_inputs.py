@@ -150,7 +150,23 @@ def sample_bag_with_nan(path: Path) -> Path:
     return path
 
 
+def sample_bag_without(path: Path, type_name: str) -> Path:
+    """The shipped sample bag without its topics of one message type."""
+    from insect_sim.recording.bag_io import BagWriter, open_bag
+    source = open_bag(SAMPLE_BAG)
+    kept = {t for t, info in source.topics.items() if info.type_name != type_name}
+    assert kept != set(source.topics)
+    with BagWriter(path) as writer:
+        for topic in sorted(kept):
+            info = source.topics[topic]
+            writer.add_topic(topic, info.type_name, info.definition, info.qos_yaml)
+        for message in source.messages(kept):
+            writer.write(message.topic, message.data, message.log_time_ns, message.publish_time_ns)
+    return path
+
+
 BAGS: dict[str, Callable[[Path], Path]] = {
+    'no_state.mcap': lambda p: sample_bag_without(p, 'insect_msgs/msg/BodyState'),
     'renamed.mcap': lambda p: _write_bag(p, definition=renamed_field_definition()),
     'broken_schema.mcap': lambda p: _write_bag(p, definition=broken_schema_definition()),
     'truncated_cdr.mcap': lambda p: _write_bag(
@@ -453,6 +469,39 @@ add('recover-dest-missing-dir', ('recover-bag', str(SAMPLE_BAG), '{tmp}/nodir/fi
     r'{tmp}/nodir/fixed\.mcap: directory {tmp}/nodir does not exist', not_written=('nodir',))
 add('recover-dest-existing', ('recover-bag', str(SAMPLE_BAG), '{tmp}/old.mcap'),
     r'{tmp}/old\.mcap: exists', existing=('old.mcap',))
+
+# -- render (a bag with markers and a window outside it: test/test_visualization.py)
+RENDER = ('render',)
+GIF = ('--out', '{tmp}/h.gif')
+add('render-missing-bag', (*RENDER, '{tmp}/missing.mcap', *GIF), r'{tmp}/missing\.mcap: no such file',
+    not_written=('h.gif',))
+add('render-not-mcap', (*RENDER, '{yaml}', *GIF), rf'{YAML_FILE}: not an MCAP file', 'not a bag\n',
+    not_written=('h.gif',))
+add('render-no-out', (*RENDER, str(SAMPLE_BAG)), r'the following arguments are required: --out')
+add('render-bad-extension', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/h.png'),
+    r"--out {tmp}/h\.png: the extension must be \.gif or \.mp4, not '\.png'", not_written=('h.png',))
+add('render-no-extension', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/h'),
+    r"--out {tmp}/h: the extension must be \.gif or \.mp4, not '\(none\)'", not_written=('h',))
+add('render-out-existing', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/old.gif'),
+    r'--out {tmp}/old\.gif: exists \(use --force to replace it\)', existing=('old.gif',))
+add('render-out-missing-dir', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/nodir/h.gif'),
+    r'--out {tmp}/nodir/h\.gif: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('render-no-state-topic', (*RENDER, '{tmp}/no_state.mcap', *GIF),
+    r'{tmp}/no_state\.mcap: no insect_msgs/msg/BodyState topic in the bag; its topics are: /clock',
+    files=('no_state.mcap',), not_written=('h.gif',))
+add('render-unknown-state-topic', (*RENDER, str(SAMPLE_BAG), *GIF, '--state-topic', '/nope'),
+    r"no topic '/nope' in the bag", not_written=('h.gif',))
+add('render-no-markers', (*RENDER, str(SAMPLE_BAG), *GIF),
+    r'hoverfly_seg10\.mcap: no visualization_msgs/msg/MarkerArray \(the body and wing markers of the '
+    r'visualizer node\) topic in the bag', not_written=('h.gif',))
+add('render-wingbeats-0', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', '0'), r'--wingbeats: .*positive')
+add('render-wingbeats-nan', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', 'nan'), r'--wingbeats: .*finite')
+add('render-start-negative', (*RENDER, str(SAMPLE_BAG), *GIF, '--start-wingbeat', '-1'),
+    r'--start-wingbeat: must be at least 0')
+add('render-start-text', (*RENDER, str(SAMPLE_BAG), *GIF, '--start-wingbeat', 'abc'),
+    r"--start-wingbeat: not a number: 'abc'")
+add('render-fps-0', (*RENDER, str(SAMPLE_BAG), *GIF, '--fps', '0'), r'--fps: must be at least 1')
+add('render-fps-100', (*RENDER, str(SAMPLE_BAG), *GIF, '--fps', '100'), r'--fps: must be at most 60')
 
 # -- bench
 add('bench-dynamics-wingbeats-nan', ('bench', 'dynamics', '--wingbeats', 'nan'), r'--wingbeats: .*finite')

@@ -27,8 +27,6 @@ nothing is written.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import sys
 from pathlib import Path
@@ -79,15 +77,12 @@ def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, ident
 
     Raises :class:`insect_sim.recording.bag_io.BagError` for a bad file, a missing required
     topic (the message lists the bag's topics) or a topic of the wrong type."""
-    import struct
-
     import numpy as np
-    from mcap_ros2._dynamic import generate_dynamic
-    from mcap_ros2._vendor.rosidl_adapter.parser import InvalidSpecification
 
     from insect_stability.offline import BagStreams, StateStream
 
     from insect_sim.recording.bag_io import BagError, open_bag
+    from insect_sim.recording.decode import decode, topic_decoder
 
     bag = open_bag(path, allow_unfinalised=allow_unfinalised)
     bag.check_topics([state_topic, events_topic])
@@ -99,16 +94,7 @@ def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, ident
             bag.check_topics([topic])
     decoders, role_of = {}, {}
     for role, topic in wanted.items():
-        info = bag.topics[topic]
-        if info.type_name != TYPES[role]:
-            raise BagError(f"{bag.path}: topic {topic} has type {info.type_name}, expected {TYPES[role]}")
-        try:
-            # the schema parser prints its own complaint to stderr; the BagError below says it
-            with contextlib.redirect_stderr(io.StringIO()):
-                decoders[topic] = generate_dynamic(info.type_name, info.definition)[info.type_name]
-        except (InvalidSpecification, ValueError, KeyError) as exc:   # the rosidl parser's errors
-            reason = " ".join(str(exc).split())
-            raise BagError(f"{bag.path}: cannot parse the schema of {topic} ({info.type_name}): {reason}") from exc
+        decoders[topic] = topic_decoder(bag, topic, TYPES[role])
         role_of[topic] = role
     cols = {k: [] for k in ("order", "stamp", "step", "wb", "phase", "x", "t", "status", "dx")}
     events, identified, derivatives = [], [], []
@@ -116,11 +102,7 @@ def read_streams(path, state_topic=TOPIC_STATE, events_topic=TOPIC_EVENTS, ident
         role = role_of.get(message.topic)
         if role is None:
             continue
-        try:
-            msg = decoders[message.topic](message.data)
-        except (struct.error, ValueError, IndexError) as exc:   # bytes that do not fit the schema
-            raise BagError(f"{bag.path}: message {order} on {message.topic} does not decode as "
-                           f"{TYPES[role]}: {type(exc).__name__}: {' '.join(str(exc).split())}") from exc
+        msg = decode(bag, decoders[message.topic], message.data, order, message.topic, TYPES[role])
         try:
             _collect(role, order, msg, cols, events, identified, derivatives)
         except AttributeError as exc:   # the bag's schema lacks a field read here

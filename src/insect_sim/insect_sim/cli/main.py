@@ -42,6 +42,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
                'record every topic of the bus to an MCAP file (ROS 2 conventions, sim time)'),
     'play': ('insect_sim.cli.play',
              'replay an MCAP file on the bus with /clock (recorded timing, --rate or --fast)'),
+    'render': ('insect_sim.cli.render',
+               'draw the insect of a recorded bag, side view, from its markers and frame tree '
+               '(GIF, or MP4 where ffmpeg is installed)'),
     'recover-bag': ('insect_sim.cli.recover_bag',
                     'copy the complete chunks of an unfinalised MCAP file to a finalised one'),
     'launch': ('insect_sim.cli.launch',

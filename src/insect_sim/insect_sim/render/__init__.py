@@ -1,0 +1,1 @@
+"""Drawing a recorded run: the scene from the bag (scene, bag_scene) and its animation (animate)."""
