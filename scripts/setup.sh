@@ -9,8 +9,9 @@
 # vendor/tf2_msgs where no ROS install has tf2_msgs) with CMake and the pip-installed rosidl
 # generators into .venv; install the three ament_python packages (editable) into .venv; lay
 # their executables out where `ros2 run` looks (.venv/lib/<pkg>/) and link their data_files
-# (launch/, config/) into .venv/share/<pkg>/ with scripts/ament_layout.py. A stamp file holds a
-# hash of every input of these steps.
+# (launch/, config/) into .venv/share/<pkg>/ with scripts/ament_layout.py; where node and npm
+# exist, install the pinned npm packages of tools/foxglove_check (npm ci, package-lock.json; a
+# few seconds). A stamp file holds a hash of every input of these steps.
 #
 # Environment: INSECT_HOVER_VENV (default <repo>/.venv), PYTHON (default python3.11).
 set -euo pipefail
@@ -29,7 +30,7 @@ force=0
 case "${1:-}" in
   "") ;;
   --force) force=1 ;;
-  -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   *) die "unknown option '$1' (use --force or --help)" ;;
 esac
 
@@ -38,7 +39,8 @@ esac
 inputs() {
   cd "$repo"
   printf '%s\n' requirements/pinned.txt scripts/setup.sh scripts/ament_layout.py \
-    src/insect_msgs/CMakeLists.txt src/insect_msgs/package.xml
+    src/insect_msgs/CMakeLists.txt src/insect_msgs/package.xml \
+    tools/foxglove_check/package.json tools/foxglove_check/package-lock.json
   find src/insect_msgs/msg src/insect_msgs/srv -type f -name '*.*' | LC_ALL=C sort
   find vendor -type f | LC_ALL=C sort
   for pkg in "${packages[@]}"; do
@@ -91,7 +93,10 @@ command -v "$python" >/dev/null 2>&1 ||
   die "$python has no venv/ensurepip module: install python3.11-venv (apt-get install python3.11-venv)."
 
 hash=$(inputs_hash)
-if [ "$force" = 0 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$hash" ] && [ -x "$venv/bin/python" ]; then
+# the npm packages live beside their script (node resolves imports from the script's folder)
+foxglove_check=$repo/tools/foxglove_check
+npm_ok() { ! command -v npm >/dev/null 2>&1 || ! command -v node >/dev/null 2>&1 || [ -d "$foxglove_check/node_modules" ]; }
+if [ "$force" = 0 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$hash" ] && [ -x "$venv/bin/python" ] && npm_ok; then
   say "up to date ($venv)"
   exit 0
 fi
@@ -112,7 +117,7 @@ exec 9>"$venv/.setup.lock"
 if command -v flock >/dev/null 2>&1; then
   flock 9
   # Another run may have finished the work while we waited.
-  if [ "$force" = 0 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$hash" ]; then
+  if [ "$force" = 0 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$hash" ] && npm_ok; then
     say "up to date ($venv)"
     exit 0
   fi
@@ -192,7 +197,15 @@ for dir in "${pkg_dirs[@]}"; do
 done
 step ament-layout "$venv/bin/python" "$repo/scripts/ament_layout.py" --prefix "$venv" "${pkg_dirs[@]}"
 
-# --- 6. Check -------------------------------------------------------------------------------------
+# --- 6. The Foxglove decode check's npm packages (where node and npm exist) ---------------------
+if command -v npm >/dev/null 2>&1 && command -v node >/dev/null 2>&1; then
+  say "installing the npm packages of tools/foxglove_check (npm ci)"
+  step npm-foxglove-check npm ci --prefix "$foxglove_check" --no-audit --no-fund --ignore-scripts
+else
+  say "node/npm not found: the Foxglove decode check of recorded bags will be skipped"
+fi
+
+# --- 7. Check -------------------------------------------------------------------------------------
 step check env -u PYTHONPATH "$venv/bin/python" -c '
 import rclpy, insect_msgs.msg, insect_msgs.srv, tf2_msgs.msg, insect_aero, insect_stability, insect_sim
 print(rclpy.__file__, insect_msgs.msg.__file__)'

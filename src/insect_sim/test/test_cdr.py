@@ -16,7 +16,8 @@ TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "Disturbance
 TYPES += [("tf2_msgs.msg", "TFMessage"), ("nav_msgs.msg", "Odometry"),
           ("geometry_msgs.msg", "WrenchStamped"),
           ("rosgraph_msgs.msg", "Clock"), ("std_msgs.msg", "Float64MultiArray"),
-          ("std_msgs.msg", "String"), ("geometry_msgs.msg", "PolygonStamped")]
+          ("std_msgs.msg", "String"), ("geometry_msgs.msg", "PolygonStamped"),
+          ("visualization_msgs.msg", "MarkerArray")]
 
 
 def _random_value(t, rng):
