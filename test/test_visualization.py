@@ -27,7 +27,9 @@ from support.ros_domains import acquire_domain
 REPO = Path(__file__).resolve().parents[1]
 CHECK = REPO / "tools" / "foxglove_check"
 SPW = 32
-WINGBEATS = 3
+WINGBEATS = 6
+#: a disturbance after one wingbeat, so the estimator identifies (its reports are plotted)
+SCRIPT = [{"at_step": SPW, "values": {"dw_nd": 0.005}}]
 STEPS = WINGBEATS * SPW
 EVERY = 4                     # standard_topics_every_n_steps (the dynamics node's default)
 HANG_GUARD_S = 600.0
@@ -50,8 +52,7 @@ def recorded_bag(tmp_path_factory):
     lease = acquire_domain("test_visualization")
     try:
         path = tmp_path_factory.mktemp("viz") / "run.mcap"
-        specs = hover_graph("hoverfly", SPW, STEPS, record=str(path), estimator=False,
-                            step_timeout_s=HANG_GUARD_S)
+        specs = hover_graph("hoverfly", SPW, STEPS, SCRIPT, record=str(path), step_timeout_s=HANG_GUARD_S)
         guards = (*ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("shutdown_ack_timeout_s", HANG_GUARD_S))
         specs = [dataclasses.replace(s, argv=s.argv + guards) if s.name == "dynamics" else s for s in specs]
         assert "visualizer" in {s.name for s in specs}
@@ -173,3 +174,54 @@ def test_render_mp4_without_ffmpeg_is_one_clear_line(recorded_bag, tmp_path, cap
     assert capsys.readouterr().err.strip().splitlines() == [
         f"insect-hover render: error: --out {out}: .mp4 needs ffmpeg, which is not installed; write a .gif instead"]
     assert not out.exists()
+
+
+LAYOUT = REPO / "tools" / "foxglove" / "insect_hover.layout.json"
+
+
+def _resolve(message, path: str) -> list:
+    """The values of a Foxglove message path after the topic (``.a.b``, ``[i]``, ``[:]``,
+    ``{field=="text"}`` filters) on a decoded message; raises AttributeError/IndexError if a
+    field does not exist."""
+    import re
+    values = [message]
+    for token in re.findall(r'\.\w+|\[\d*:?\d*\]|\{\w+=="[^"]*"\}', path):
+        if token.startswith("."):
+            values = [getattr(v, token[1:]) for v in values]
+        elif token.startswith("{"):
+            field, text = re.match(r'\{(\w+)=="([^"]*)"\}', token).groups()
+            values = [v for v in values if getattr(v, field) == text]
+        elif token == "[:]":
+            values = [item for v in values for item in v]
+        else:
+            values = [v[int(token[1:-1])] for v in values]
+    return values
+
+
+def test_foxglove_layout_uses_the_bag_s_topics_and_fields(recorded_bag):
+    from insect_sim.recording.bag_io import open_bag
+    from insect_sim.recording.decode import topic_decoder
+    layout = json.loads(LAYOUT.read_text())
+    panels = layout["configById"]
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
+    bag = open_bag(recorded_bag)
+    three_d = panels["3D!insect"]
+    assert three_d["followTf"] == FRAME_BASE
+    assert {k.removeprefix("frame:") for k in three_d["transforms"]} == {FRAME_ODOM, *EXPECTED_PARENTS}
+    assert TOPIC_MARKERS in three_d["topics"] and set(three_d["topics"]) <= set(bag.topics)
+    paths = [p["value"] for key, cfg in panels.items() if key.startswith("Plot!") for p in cfg["paths"]]
+    assert {p.split(".")[0] for p in paths} >= {TOPIC_STATE}
+    for field in ("u_nd", "w_nd", "q_nd", "theta_rad"):
+        assert f"{TOPIC_STATE}.{field}" in paths
+    last = {}
+    for topic in {p.split(".", 1)[0] for p in paths}:
+        assert bag.topics[topic].message_count > 0, topic
+        decoder = topic_decoder(bag, topic)
+        last[topic] = decoder([m for m in bag.messages({topic})][-1].data)
+    for p in paths:
+        topic, rest = p.split(".", 1)
+        values = _resolve(last[topic], "." + rest)
+        assert len(values) == 1 and isinstance(values[0], float), (p, values)
