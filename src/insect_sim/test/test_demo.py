@@ -32,7 +32,8 @@ def test_demo_end_to_end(tmp_path, ros_env):
     assert live and "IDENTICAL" in live[0], live
     assert "paper Table 4" in report and "Table 5" in report
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
-    assert len(images) == 6
+    assert len(images) == 7
+    assert "hover.gif" in images           # the run drawn from the bag (insect-hover render)
     for image in images:
         path = out / image
         assert path.is_file() and path.stat().st_size > 10_000, image

@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, positive_float
+from .render import report_animation
 
 #: the files of a run in DIR (an earlier run's are not replaced without --force)
 OUTPUT_FILES = ("report.md", "run.mcap", "analysis.json", "analysis.md")
@@ -197,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     result, files = offline
     timings["offline analysis"] = time.monotonic() - t0
+    files["animation"] = report_animation(bag, out)      # insect-hover render, for the report
     timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
     report = report_stage(args, insect, out, bag, result, files, hover, tables_md, timings_text, t_start)
     total = time.monotonic() - t_start

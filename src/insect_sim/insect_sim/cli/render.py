@@ -73,6 +73,14 @@ def render(bag: str, out: Path, start_wingbeat: float = 0.0, wingbeats: float = 
     return write_animation(scene, stamps, out, fps, ProgressBar(len(stamps)) if progress else None)
 
 
+def report_animation(bag, out_dir: Path) -> Path:
+    """The demo report's animation, ``out_dir/hover.gif``: the first two wingbeats of the bag
+    (replaced if it exists: the demo's folder is its own)."""
+    path = Path(out_dir) / "hover.gif"
+    render(bag, path)
+    return path
+
+
 def run(args: argparse.Namespace) -> int:
     out = check_output(args.out, args.force)
     frames = render(args.bag, out, args.start_wingbeat, args.wingbeats, args.fps, args.state_topic)

@@ -113,6 +113,13 @@ def figures_section(figures: dict, rel) -> list[str]:
         out.append("")
         out.append("Mode shapes: eigenvector magnitude and phase, normalised to δθ = 1 (paper Table 5).")
         out.append("")
+    if "animation" in figures:
+        out.append(f"![the recorded run]({rel(figures['animation'])})")
+        out.append("")
+        out.append("The recorded run drawn from the bag (`insect-hover render`): the visualizer node's body "
+                   "and wing markers placed by the recorded /tf, side view from the insect's right, "
+                   "the first two wingbeats.")
+        out.append("")
     for key in sorted(k for k in figures if k.startswith("segment_")):
         out.append(f"![{key}]({rel(figures[key])})")
         out.append("")
