@@ -29,7 +29,7 @@ VENV_BIN = Path(sys.executable).parent
 HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
 HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
 SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
-NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node')
+NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'visualizer_node')
 
 
 # ------------------------------------------------------------------ insect files
@@ -589,6 +589,8 @@ add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance
 add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
                                        """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
     r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
+add('node-visualizer-insect', ('visualizer_node', '--ros-args', '-p', 'insect:=nosuchinsect'),
+    r'ERROR.*parameter insect: .*nosuchinsect', how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),

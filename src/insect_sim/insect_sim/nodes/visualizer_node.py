@@ -15,6 +15,7 @@ import sys
 
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
+from visualization_msgs.msg import MarkerArray
 
 from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
@@ -33,7 +34,6 @@ class VisualizerNode(Node):
         insect_name = declare_insect(self)
         with parameter_value("insect"):
             insect = load_insect(insect_name)
-        from visualization_msgs.msg import MarkerArray
         self._pub = self.create_publisher(MarkerArray, TOPIC_MARKERS, LATCHED_QOS)
         msg = marker_array(insect, stamp_from_seconds(0.0))
         self._pub.publish(serialize_canonical(msg, serialize_message))

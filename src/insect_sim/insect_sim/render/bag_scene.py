@@ -152,7 +152,10 @@ def window_stamps(scene: BagScene, start_wingbeat: float, wingbeats: float) -> l
     """The body-pose stamps in [start, start + wingbeats] wingbeats; BagError if there is none."""
     t0 = start_wingbeat * scene.wingbeat_period_ns
     t1 = (start_wingbeat + wingbeats) * scene.wingbeat_period_ns
-    stamps = [s for s in scene.body_stamps_ns if t0 - 0.5 <= s <= t1 + 0.5]
+    # stamps are whole nanoseconds and the period is estimated from them: a pose at a window's
+    # end is in it up to a millionth of a wingbeat (far less than a step)
+    slack = 1e-6 * scene.wingbeat_period_ns
+    stamps = [s for s in scene.body_stamps_ns if t0 - slack <= s <= t1 + slack]
     if not stamps:
         raise BagError(f"{scene.path}: no body pose between wingbeats {start_wingbeat:g} and "
                        f"{start_wingbeat + wingbeats:g}: the bag holds {scene.wingbeats:g} wingbeats")
