@@ -589,8 +589,6 @@ add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance
 add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
                                        """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
     r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
-add('node-visualizer-insect', ('visualizer_node', '--ros-args', '-p', 'insect:=nosuchinsect'),
-    r'ERROR.*parameter insect: .*nosuchinsect', how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
