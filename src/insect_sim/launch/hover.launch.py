@@ -43,4 +43,5 @@ def generate_launch_description():
         _graph_node("aero_node", "aero", common),
         _graph_node("estimator_node", "stability_estimator", common),
         _graph_node("dynamics_node", "dynamics", common),
+        _graph_node("visualizer_node", "visualizer", common),
     ])

@@ -34,6 +34,7 @@ from pathlib import Path
 from insect_sim.graph.contract import DEFAULT_NAMESPACE
 
 from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, namespace, positive_float
+from .render import report_animation
 
 #: the load models of the bus run (insect_sim.dynamics.paper_loads.AERO_MODELS)
 AERO_CHOICES = ("blade_element", "paper_derivatives")
@@ -237,6 +238,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     result, files = offline
     timings["offline analysis"] = time.monotonic() - t0
+    files["animation"] = report_animation(bag, out)      # insect-hover render, for the report
     timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
     report = report_stage(args, insect, out, bag, result, files, hover, tables_md, timings_text, t_start)
     total = time.monotonic() - t_start
