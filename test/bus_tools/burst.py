@@ -69,6 +69,7 @@ def _events(args) -> int:
     from rclpy.experimental import EventsExecutor
 
     from insect_sim.graph.contract import qualified, LOCKSTEP_QOS, TOPIC_EVENTS, TOPIC_STATE
+    from insect_sim.graph.endpoints import LateSubscription
     from insect_msgs.msg import BodyState, DisturbanceEvent
     rclpy.init()
     node = rclpy.create_node("burst_events")
@@ -79,12 +80,14 @@ def _events(args) -> int:
 
     def on_state(msg):
         last[0] = msg.step_index
-    subs = [node.create_subscription(DisturbanceEvent, qualified(TOPIC_EVENTS), on_event, LOCKSTEP_QOS),
-            node.create_subscription(BodyState, qualified(TOPIC_STATE), on_state, LOCKSTEP_QOS)]
+    # created once the dynamics node's writers are in the graph: a reader created before them
+    # can miss what they write first (graph/endpoints.LateSubscription)
+    subs = [LateSubscription(node, DisturbanceEvent, qualified(TOPIC_EVENTS), on_event, LOCKSTEP_QOS),
+            LateSubscription(node, BodyState, qualified(TOPIC_STATE), on_state, LOCKSTEP_QOS)]
     executor = EventsExecutor()
     executor.add_node(node)
     # ready only once matched with the dynamics node's writers: no event can pass by unseen
-    while not all(sub.get_publisher_count() >= 1 for sub in subs):
+    while not all(s.subscription is not None and s.subscription.get_publisher_count() >= 1 for s in subs):
         executor.spin_once(timeout_sec=0.05)
     print("ready", flush=True)
     while last[0] < args.until_step:
