@@ -512,6 +512,14 @@ def pair_longitudinal_loads(loads: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 _PAIR_COLUMNS = tuple(np.array([6 * i, 6 * i + 2, 6 * i + 4]) for i in range(3))
 
 
+def pair_longitudinal_loads_one(loads: np.ndarray) -> tuple[float, float, float]:
+    """:func:`pair_longitudinal_loads` of a one-sample load array (1, 21) as Python floats:
+    the same sums in the same order ((translational + rotational) + added mass, times 2), so
+    the same floats, without the numpy calls."""
+    row = loads[0].tolist()
+    return tuple((row[c] + row[c + 6] + row[c + 12]) * 2.0 for c in (0, 2, 4))
+
+
 def breakdown_from_array(loads: np.ndarray) -> WingLoadBreakdown:
     """The :func:`right_wing_load_array` output as a :class:`WingLoadBreakdown` (views)."""
     return WingLoadBreakdown(Loads(loads[:, 0:3], loads[:, 3:6]), Loads(loads[:, 6:9], loads[:, 9:12]),

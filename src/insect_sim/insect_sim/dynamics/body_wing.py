@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -180,15 +181,19 @@ class BodyWingSystem:
     def period_s(self) -> float:
         return self.kinematics.period_s
 
-    @property
+    @cached_property
     def dt_s(self) -> float:
+        # cached: the steppers read it several times a step (a frozen field's function)
         return self.period_s / self.steps_per_wingbeat
+
+    @cached_property
+    def _half_step_s(self) -> float:
+        return 0.5 * self.dt_s
 
     def table_index(self, t_s: float) -> int | None:
         """Index of ``t_s`` in the half-step table, or None if it is not (to 1e-9 of a half step)
         on the table grid."""
-        h = 0.5 * self.dt_s
-        x = t_s / h
+        x = t_s / self._half_step_s
         j = round(x)
         if abs(x - j) > 1e-9 * max(1.0, abs(x)):
             return None

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from insect_aero.blade_element import (WingLoadBreakdown, breakdown_from_array, pair_longitudinal_loads,
-                                       right_wing_load_array, wing_geometry)
+                                       pair_longitudinal_loads_one, right_wing_load_array, wing_geometry)
 from insect_aero.kinematics import WingAngles, wing_angles
 from insect_aero.wing_frames import wing_frames
 
@@ -90,8 +90,9 @@ class _Columns:
         rows[:, 3] = q
         return rows
 
-    def loads(self, fx, fz, my) -> Loads:
-        return fx, fz, my
+    def pair_loads(self, load_array: np.ndarray) -> Loads:
+        """(F_x, F_z, M_y) of the wing pair from a right-wing load array."""
+        return pair_longitudinal_loads(load_array)
 
     def split(self, y: np.ndarray) -> tuple:
         return tuple(y[i] for i in range(N_STATE))
@@ -105,8 +106,8 @@ class _Floats(_Columns):
     def motion_rows(self, u, w, q) -> np.ndarray:
         return np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]])
 
-    def loads(self, fx, fz, my) -> Loads:
-        return float(fx[0]), float(fz[0]), float(my[0])
+    def pair_loads(self, load_array: np.ndarray) -> Loads:
+        return pair_longitudinal_loads_one(load_array)
 
     def split(self, y: np.ndarray) -> tuple:
         return tuple(np.reshape(y, N_STATE).tolist())
@@ -150,8 +151,7 @@ def _pair_loads(system: BodyWingSystem, cols: _Columns, t_s: float, u, w, q) -> 
         return np.asarray(fx, dtype=float), np.asarray(fz, dtype=float), np.asarray(my, dtype=float)
     if system.inflow_shift is not None:
         u, w = system.inflow_shift.shifted(u, w, q)
-    return cols.loads(*pair_longitudinal_loads(right_wing_load_array(system.model, geometry,
-                                                                     cols.motion_rows(u, w, q))))
+    return cols.pair_loads(right_wing_load_array(system.model, geometry, cols.motion_rows(u, w, q)))
 
 
 def pair_loads(system: BodyWingSystem, t_s: float, y) -> Loads:
@@ -295,14 +295,16 @@ def simulate(system: BodyWingSystem, y0, wingbeats: float | None = None, steps: 
     mon = StatusMonitor(system.scales, n_traj, reference_nd, limits)
     rec = TrajectoryBuffer(n_traj)
     active = np.ones(n_traj, bool)
+    idx = np.arange(n_traj)                                 # the active trajectories
     k0 = int(round(t0_s / dt))
     for k in range(n_steps + 1):
         t = (k0 + k) * dt
         dev, bad = mon.check(k, y, active)
-        active &= ~bad
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
+        if bad.any():
+            active &= ~bad
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
         cols = _columns_for(idx.size)
         ya = y if idx.size == n_traj else y[idx]
         ycols = cols.split(ya.T)

@@ -89,6 +89,13 @@ class StatusMonitor:
         self.hard = limits.hard_bounds()
         self.first_nonlinear = [None] * n_traj
         self.diverged_msg = [None] * n_traj
+        # the same products and differences as :meth:`deviation`, on Python floats for one
+        # trajectory (IEEE arithmetic: the same floats as the array path; numpy's per-call cost
+        # on (1, 4) arrays was half the per-step time of a single trajectory)
+        self._nd_factors = (1.0 / scales.velocity_m_s, 1.0 / scales.velocity_m_s, scales.time_s, 1.0)
+        self._reference_rows = None if self.reference_nd is None else self.reference_nd.tolist()
+        self._lin_floats = tuple(self.lin.tolist())
+        self._hard_floats = tuple(self.hard.tolist())
 
     def deviation(self, step: int, states: np.ndarray) -> np.ndarray:
         nd = to_nd(states, self.scales)
@@ -98,6 +105,10 @@ class StatusMonitor:
 
     def check(self, step: int, states: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Deviations (B, 4) and a boolean mask of trajectories that diverge at this step."""
+        if states.shape[0] == 1:
+            quick = self._check_one(step, states, active)
+            if quick is not None:
+                return quick
         dev = self.deviation(step, states)
         with np.errstate(invalid="ignore"):
             finite = np.all(np.isfinite(states), axis=1) & np.all(np.isfinite(dev), axis=1)
@@ -116,6 +127,24 @@ class StatusMonitor:
             if self.first_nonlinear[b] is None:
                 self.first_nonlinear[b] = step
         return dev, bad
+
+    def _check_one(self, step: int, states: np.ndarray, active: np.ndarray):
+        """:meth:`check` of one finite trajectory inside the hard limits, on floats; None
+        otherwise (the array path then writes the message)."""
+        y = states[0].tolist()
+        f = self._nd_factors
+        dev = [y[0] * f[0], y[1] * f[1], y[2] * f[2], y[3] * f[3]]
+        if self._reference_rows is not None:
+            r = self._reference_rows[step % len(self._reference_rows)]
+            dev = [dev[0] - r[0], dev[1] - r[1], dev[2] - r[2], dev[3] - r[3]]
+        if not all(map(math.isfinite, y)) or not all(map(math.isfinite, dev)):
+            return None
+        if any(abs(d) > h for d, h in zip(dev, self._hard_floats)):
+            return None
+        if (active[0] and self.first_nonlinear[0] is None
+                and any(abs(d) > b for d, b in zip(dev, self._lin_floats))):
+            self.first_nonlinear[0] = step
+        return np.array([dev]), np.zeros(1, dtype=bool)
 
     def status_of(self, b: int, steps_done: int, steps: int, spw: int) -> tuple[str, str]:
         if self.diverged_msg[b] is not None:
