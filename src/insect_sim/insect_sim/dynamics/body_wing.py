@@ -205,6 +205,16 @@ class BodyWingSystem:
             return self._rows[j]
         return self.terms_direct(np.array([t_s])).row(0)
 
+    def step_terms(self, t_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:
+        """The terms at the RK4 stage times t, t + dt/2, t + dt of a step: when ``t_s`` is on
+        the table grid and ``dt_s`` is the system's step, the next two table rows (one look-up
+        instead of three)."""
+        j = self.table_index(t_s) if dt_s == self.dt_s else None
+        if j is None:
+            return self.terms_at(t_s), self.terms_at(t_s + 0.5 * dt_s), self.terms_at(t_s + dt_s)
+        rows, n2 = self._rows, 2 * self.steps_per_wingbeat
+        return rows[j], rows[(j + 1) % n2], rows[(j + 2) % n2]
+
     def terms_direct(self, t_s: np.ndarray) -> PhaseTerms:
         angles = wing_angles(self.kinematics, t_s)
         frames = wing_frames(angles, self.kinematics.stroke_plane_angle_rad)

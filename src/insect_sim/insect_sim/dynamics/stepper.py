@@ -189,7 +189,7 @@ def _rk4(system: BodyWingSystem, cols: _Columns, t: float, dt: float, y: tuple,
     """Classical RK4 over [t, t + dt] on state columns; ``loads`` held, or None (in the RHS)."""
     h2 = 0.5 * dt
     t_mid, t_end = t + h2, t + dt
-    terms_start, terms_mid, terms_end = system.terms_at(t), system.terms_at(t_mid), system.terms_at(t_end)
+    terms_start, terms_mid, terms_end = system.step_terms(t, dt)
     y0, y1, y2, y3, y4, y5 = y
     a0, a1, a2, a3, a4, a5 = _stage(system, cols, t, terms_start, y, loads)
     b0, b1, b2, b3, b4, b5 = _stage(system, cols, t_mid, terms_mid, (y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2,

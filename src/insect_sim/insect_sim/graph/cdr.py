@@ -108,3 +108,118 @@ def canonical_cdr(data: bytes, msg_class) -> bytes:
 def serialize_canonical(msg, serialize) -> bytes:
     """``serialize(msg)`` (rclpy.serialization.serialize_message) with zeroed padding."""
     return canonical_cdr(serialize(msg), type(msg))
+
+
+# ---------------------------------------------------------------------------------------------
+# Flat layouts: the lock-step messages encoded and decoded without Python message objects.
+#
+# Why: on the lock-step path each rclpy message costs tens of microseconds to build, fill and
+# serialise (or deserialise) field by field, more than the physics of a step; a message of
+# primitives and strings is a fixed sequence of values, so its CDR is a few struct calls. The
+# bytes are those of the rmw serializer with the padding zeroed (:func:`canonical_cdr`), so
+# what a bag holds does not change (tested against ``serialize_message``).
+
+_STRUCT_CODES = {"boolean": "?", "octet": "B", "char": "B", "uint8": "B", "int8": "b", "int16": "h",
+                 "uint16": "H", "int32": "i", "uint32": "I", "int64": "q", "uint64": "Q", "float": "f",
+                 "double": "d"}
+_STRING = "string"
+
+
+def _flat_fields(cls, prefix: str = "") -> list[tuple[str, str]]:
+    """(dotted path, primitive type name or "string") of every value of ``cls``, in CDR order."""
+    out = []
+    for name, t in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
+        path = prefix + name
+        if isinstance(t, BasicType) and t.typename in _STRUCT_CODES:
+            out.append((path, t.typename))
+        elif isinstance(t, AbstractString) and not isinstance(t, AbstractWString):
+            out.append((path, _STRING))
+        elif isinstance(t, NamespacedType):
+            out.extend(_flat_fields(_message_class(t), path + "."))
+        else:
+            raise CdrLayoutError(f"{cls.__name__}.{path}: only primitive, string and nested fields "
+                                 "have a flat layout")
+    return out
+
+
+class FlatLayout:
+    """The little-endian plain CDR of a message type made of primitives, strings and nested
+    messages of those: ``encode(values)`` (values in the order of ``paths``; strings as str) ->
+    the message's bytes, ``decode(data)`` -> the values in that order. Runs of primitives
+    between strings are one precompiled ``struct.Struct`` per alignment phase."""
+
+    def __init__(self, msg_class):
+        self.msg_class = msg_class
+        fields = _flat_fields(msg_class)
+        self.paths = tuple(path for path, _ in fields)
+        # segments: ("run", [type names]) or ("string", None), in order
+        self._segments: list[tuple[str, tuple | None]] = []
+        run: list[str] = []
+        for _, typename in fields:
+            if typename == _STRING:
+                if run:
+                    self._segments.append(("run", tuple(run)))
+                    run = []
+                self._segments.append((_STRING, None))
+            else:
+                run.append(typename)
+        if run:
+            self._segments.append(("run", tuple(run)))
+        self._structs: dict[tuple[int, int], struct.Struct] = {}
+        self._counts = [len(types) if kind == "run" else 1 for kind, types in self._segments]
+
+    def _run_struct(self, index: int, phase: int) -> struct.Struct:
+        """The Struct of run ``index`` starting ``phase`` (0..7) bytes past an 8-byte boundary."""
+        key = (index, phase)
+        st = self._structs.get(key)
+        if st is None:
+            fmt, pos = "<", phase
+            for typename in self._segments[index][1]:
+                size = _SIZES[typename]
+                gap = (-pos) % min(size, 8)
+                fmt += "x" * gap + _STRUCT_CODES[typename]
+                pos += gap + size
+            st = self._structs[key] = struct.Struct(fmt)
+        return st
+
+    def encode(self, values) -> bytes:
+        parts = [b"\x00\x01\x00\x00"]
+        pos = i = 0
+        for index, (kind, _types) in enumerate(self._segments):
+            if kind == "run":
+                st = self._run_struct(index, pos % 8)
+                n = self._counts[index]
+                parts.append(st.pack(*values[i:i + n]))
+                pos += st.size
+                i += n
+            else:
+                text = values[i].encode("utf-8")
+                gap = (-pos) % 4
+                parts.append(bytes(gap) + struct.pack("<I", len(text) + 1) + text + b"\x00")
+                pos += gap + 4 + len(text) + 1
+                i += 1
+        return b"".join(parts)
+
+    def decode(self, data) -> list:
+        if bytes(data[:2]) != b"\x00\x01":
+            raise CdrLayoutError(f"encapsulation {bytes(data[:2]).hex()} is not little-endian plain CDR")
+        out: list = []
+        pos = 0
+        for index, (kind, _types) in enumerate(self._segments):
+            if kind == "run":
+                st = self._run_struct(index, pos % 8)
+                out.extend(st.unpack_from(data, 4 + pos))
+                pos += st.size
+            else:
+                pos += (-pos) % 4
+                (length,) = struct.unpack_from("<I", data, 4 + pos)
+                start = 4 + pos + 4
+                if length < 1 or start + length > len(data):
+                    raise CdrLayoutError(f"string of length {length} at byte {start} runs past the data")
+                out.append(bytes(data[start:start + length - 1]).decode("utf-8"))
+                pos += 4 + length
+        return out
+
+    def index(self, path: str) -> int:
+        """Position of the value ``path`` (dotted) in ``paths``."""
+        return self.paths.index(path)

@@ -15,46 +15,39 @@ import numpy as np
 from builtin_interfaces.msg import Time
 
 from insect_aero.kinematics import WingAngles
-from insect_sim.graph.contract import WING_STATE_FIELDS
 
-_ANGLE_FIELDS = tuple(field for field, _attr in WING_STATE_FIELDS)   # in WingAngles order
+
+
+def stamp_parts(t_s: float) -> tuple[int, int]:
+    """Simulated time in seconds -> (sec, nanosec) of a builtin_interfaces/Time (rounded to the
+    nanosecond)."""
+    ns = int(round(t_s * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
 
 
 def stamp_from_seconds(t_s: float) -> Time:
     """Simulated time in seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-    ns = int(round(t_s * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = stamp_parts(t_s)
+    return Time(sec=sec, nanosec=nanosec)
 
 
-def wing_angle_key(wing) -> tuple[float, ...]:
-    """The angles of a WingState message as a tuple, in WingAngles order."""
-    return tuple(getattr(wing, f) for f in _ANGLE_FIELDS)
+def angles_from_values(values) -> WingAngles:
+    """The values of a WingState in WingAngles order (graph/contract.WING_STATE_FIELDS) -> length-1
+    WingAngles (exactly the floats that were published)."""
+    return WingAngles(*(np.array([v]) for v in values))
 
 
-def angles_from_msg(wing) -> WingAngles:
-    """WingState message -> length-1 WingAngles (exactly the floats that were published)."""
-    return WingAngles(*(np.array([getattr(wing, f)]) for f in _ANGLE_FIELDS))
+def wrench_values_ros(force_n, moment_nm) -> list[float]:
+    """Paper-axes force and moment (3-vectors) -> the force x, y, z and torque x, y, z of a
+    geometry_msgs/Wrench in REP 103 base_link (y and z flip sign)."""
+    return [float(force_n[0]), -float(force_n[1]), -float(force_n[2]),
+            float(moment_nm[0]), -float(moment_nm[1]), -float(moment_nm[2])]
 
 
-def fill_wing_state(out, angles: WingAngles, i: int = 0):
-    """Write sample ``i`` of ``angles`` into an existing WingState message."""
-    for field, attr in WING_STATE_FIELDS:
-        setattr(out, field, float(getattr(angles, attr)[i]))
-    return out
-
-
-def fill_wrench_ros(wrench, force_n, moment_nm) -> None:
-    """Paper-axes force and moment (3-vectors) -> an existing geometry_msgs/Wrench in REP 103
-    base_link (y and z flip sign)."""
-    wrench.force.x, wrench.force.y, wrench.force.z = float(force_n[0]), -float(force_n[1]), -float(force_n[2])
-    wrench.torque.x, wrench.torque.y, wrench.torque.z = (float(moment_nm[0]), -float(moment_nm[1]),
-                                                         -float(moment_nm[2]))
-
-
-def longitudinal_loads_from_wrench(wrench) -> tuple[float, float, float]:
-    """REP 103 base_link Wrench -> the paper's longitudinal loads (X_n, Z_n, M_nm)."""
-    f, m = wrench.force, wrench.torque
-    return f.x, -f.z, -m.y
+def longitudinal_loads_from_wrench(force_x: float, force_z: float, torque_y: float) -> tuple[float, float, float]:
+    """The force x, z and torque y of a REP 103 base_link Wrench -> the paper's longitudinal
+    loads (X_n, Z_n, M_nm)."""
+    return force_x, -force_z, -torque_y
 
 
 def fill_odometry(odom, y) -> None:

@@ -1,8 +1,10 @@
 """Aero node: wing kinematics of step k + body state of step k -> aerodynamic loads of step k.
 
 A thin adapter over the two stages of :func:`insect_aero.blade_element.right_wing_loads`
-(``wing_geometry`` then ``wing_loads``, the same arithmetic as the in-process coupled scheme): messages are paired by ``step_index`` so arrival order does not
-matter. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``/insect/aero_wrench``
+(``wing_geometry`` then ``right_wing_load_array``, the same arithmetic as the in-process coupled
+scheme): messages are paired by ``step_index`` so arrival order does not matter. The lock-step
+messages are read and written as bytes through flat CDR layouts (graph/cdr.py), the same bytes
+the rmw serializer writes, without Python message objects. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``/insect/aero_wrench``
 (base_link, REP 103; the dynamics node steps with it), and the full breakdown (total, per wing,
 translational / rotational / added-mass parts, paper axes) on ``/insect/aero_loads``.
 """
@@ -16,14 +18,17 @@ from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from insect_msgs.msg import AeroLoads, BodyState, LoadComponents, WingKinematics, WingLoads
+from insect_msgs.msg import AeroLoads, BodyState, WingKinematics
 
-from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads, wing_model
+from insect_aero.blade_element import (WingLoadBreakdown, breakdown_from_array, pair_longitudinal_loads_one,
+                                       right_wing_load_array, wing_geometry, wing_model)
 from insect_aero.insects import load_insect
 from insect_aero.nondim import reference_scales
 from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
-from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
+from insect_sim.graph.cdr import FlatLayout
+from insect_sim.graph.contract import WING_STATE_FIELDS
+from insect_sim.graph.convert import angles_from_values, wrench_values_ros
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
 from insect_sim.graph.sim_setup import declare_insect
@@ -33,20 +38,38 @@ from insect_sim.graph.sim_setup import declare_insect
 GEOMETRY_CACHE_SIZE = 8192
 
 
-def _fill_components(out: LoadComponents, loads: Loads) -> None:
-    f, m = loads.force_n[0].tolist(), loads.moment_nm[0].tolist()
-    out.force_n.x, out.force_n.y, out.force_n.z = f
-    out.moment_nm.x, out.moment_nm.y, out.moment_nm.z = m
+#: the parts of a breakdown in the order of insect_msgs/WingLoads
+_PARTS = ("total", "translational", "rotational", "added_mass")
 
 
-def fill_wing_loads(out: WingLoads, b: WingLoadBreakdown) -> WingLoads:
-    """Write a breakdown into an existing WingLoads message (no message objects are created:
-    building nested rclpy messages costs more than the aerodynamics)."""
-    _fill_components(out.total, b.total)
-    _fill_components(out.translational, b.translational)
-    _fill_components(out.rotational, b.rotational)
-    _fill_components(out.added_mass, b.added_mass)
+def wing_loads_values(b: WingLoadBreakdown) -> list[float]:
+    """The values of an insect_msgs/WingLoads (sample 0 of ``b``) in message order: per part
+    force x, y, z then moment x, y, z."""
+    out: list[float] = []
+    for part in _PARTS:
+        loads = getattr(b, part)
+        out += loads.force_n[0].tolist()
+        out += loads.moment_nm[0].tolist()
     return out
+
+
+def wrench_values(loads: np.ndarray) -> list[float]:
+    """The pair's total wrench in REP 103 base_link (force x, y, z, torque x, y, z) from the
+    right wing's load array (1, 21): the longitudinal loads (:func:`pair_longitudinal_loads_one`,
+    bit-identical to ``both_wings().total``) with the lateral ones zero (the mirror image cancels
+    them exactly), y and z with their signs flipped (paper axes -> REP 103)."""
+    fx, fz, my = pair_longitudinal_loads_one(loads)
+    return wrench_values_ros((fx, 0.0, fz), (0.0, my, 0.0))
+
+
+def breakdown_values(loads: np.ndarray, scales) -> list[float]:
+    """The AeroLoads values after the step index, from the right wing's load array (1, 21):
+    total, right and left wing loads (paper axes), then the non-dimensional longitudinal loads."""
+    right = breakdown_from_array(loads)
+    pair = right.both_wings()
+    f, m = pair.total.force_n[0], pair.total.moment_nm[0]
+    return [*wing_loads_values(pair), *wing_loads_values(right), *wing_loads_values(right.mirrored()),
+            float(f[0]) / scales.force_n, float(f[2]) / scales.force_n, float(m[1]) / scales.moment_nm]
 
 
 class AeroNode(Node):
@@ -61,36 +84,44 @@ class AeroNode(Node):
             self._insect = load_insect(insect_name)
         self._model = wing_model(self._insect)
         self._scales = reference_scales(self._insect)
-        self._pending_kin: dict[int, WingKinematics] = {}
+        # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
+        self._kin_layout, self._state_layout = FlatLayout(WingKinematics), FlatLayout(BodyState)
+        self._loads_layout, self._wrench_layout = FlatLayout(AeroLoads), FlatLayout(WrenchStamped)
+        kin, state = self._kin_layout.index, self._state_layout.index
+        self._kin_step = kin("step_index")
+        self._kin_right = [kin(f"right.{field}") for field, _attr in WING_STATE_FIELDS]
+        self._state_fields = [state(p) for p in ("header.stamp.sec", "header.stamp.nanosec", "step_index",
+                                                 "u_m_s", "w_m_s", "q_rad_s")]
+        self._pending_kin: dict[int, tuple[float, ...]] = {}
         self._geometry_cache: dict[tuple, object] = {}
-        self._pending_state: dict[int, BodyState] = {}
+        self._pending_state: dict[int, list] = {}
         self._pub = self.create_publisher(AeroLoads, TOPIC_LOADS, LOCKSTEP_QOS)
-        self._out = AeroLoads()
-        self._out.header.frame_id = "body"
         # the total of the wing pair in ROS conventions: what the dynamics node steps with (a
         # small message; deserialising the full breakdown cost the dynamics node ~0.35 ms a step)
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
-        self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = "base_link"
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
-        self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS)
-        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS, raw=True)
+        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS, raw=True)
         self._ready = False
         self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips")
 
-    def _on_kinematics(self, msg: WingKinematics) -> None:
-        self._pending_kin[msg.step_index] = msg
-        self._try(msg.step_index)
+    def _on_kinematics(self, data: bytes) -> None:
+        values = self._kin_layout.decode(data)
+        step = values[self._kin_step]
+        self._pending_kin[step] = tuple(values[i] for i in self._kin_right)
+        self._try(step)
 
-    def _on_state(self, msg: BodyState) -> None:
-        self._pending_state[msg.step_index] = msg
-        self._try(msg.step_index)
+    def _on_state(self, data: bytes) -> None:
+        values = self._state_layout.decode(data)
+        sec, nanosec, step, u, w, q = (values[i] for i in self._state_fields)
+        self._pending_state[step] = [sec, nanosec, step, u, w, q]
+        self._try(step)
 
     def _try(self, step: int) -> None:
-        kin = self._pending_kin.get(step)
+        right = self._pending_kin.get(step)
         state = self._pending_state.get(step)
-        if kin is None or state is None:
+        if right is None or state is None:
             return
         del self._pending_kin[step], self._pending_state[step]
         if not self._ready:
@@ -101,41 +132,31 @@ class AeroNode(Node):
             for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
             self._ready = True
-        loads = self.compute(kin, state)
+        sec, nanosec, _step, u, w, q = state
+        loads = self.compute(right, u, w, q)
         # the wrench first: it is what the dynamics node waits for
-        self._pub_wrench.publish(self._wrench)
-        self._pub.publish(loads)
+        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, "base_link",
+                                                             *wrench_values(loads)]))
+        if self._pub.get_subscription_count():        # the breakdown only for a listener
+            self._pub.publish(self._loads_layout.encode([sec, nanosec, "body", step,
+                                                         *breakdown_values(loads, self._scales)]))
 
-    def _geometry(self, wing):
+    def _geometry(self, right: tuple[float, ...]):
         """Stage (a) of the loads (body-motion independent) for these wing angles, cached by
         their exact values: the kinematics node sends the same floats for a phase every wingbeat
         (the result is the one :func:`right_wing_loads` computes, bit for bit)."""
-        key = wing_angle_key(wing)
-        geometry = self._geometry_cache.get(key)
+        geometry = self._geometry_cache.get(right)
         if geometry is None:
-            geometry = wing_geometry(self._model, angles_from_msg(wing))
+            geometry = wing_geometry(self._model, angles_from_values(right))
             if len(self._geometry_cache) < GEOMETRY_CACHE_SIZE:
-                self._geometry_cache[key] = geometry
+                self._geometry_cache[right] = geometry
         return geometry
 
-    def compute(self, kin: WingKinematics, state: BodyState) -> AeroLoads:
-        body = BodyMotion(np.array([state.u_m_s]), np.array([state.w_m_s]), np.array([state.q_rad_s]))
-        right = wing_loads(self._model, self._geometry(kin.right), body)
-        pair = right.both_wings()
-        out = self._out             # reused: publish() serialises it at once
-        out.header.stamp = state.header.stamp
-        out.step_index = state.step_index
-        fill_wing_loads(out.total, pair)
-        fill_wing_loads(out.right, right)
-        fill_wing_loads(out.left, right.mirrored())
-        f, m = pair.total.force_n[0], pair.total.moment_nm[0]
-        w = self._wrench
-        w.header.stamp = state.header.stamp
-        fill_wrench_ros(w.wrench, f, m)
-        out.force_x_nd = float(f[0]) / self._scales.force_n
-        out.force_z_nd = float(f[2]) / self._scales.force_n
-        out.moment_y_nd = float(m[1]) / self._scales.moment_nm
-        return out
+    def compute(self, right: tuple[float, ...], u: float, w: float, q: float) -> np.ndarray:
+        """The right wing's load array (1, 21) (:func:`right_wing_load_array`) for the wing
+        angles ``right`` (WingAngles order) and the body motion u, w (m/s), q (rad/s)."""
+        motion = np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]])
+        return right_wing_load_array(self._model, self._geometry(right), motion)
 
 
 def main(args=None) -> int:

@@ -56,7 +56,8 @@ from insect_sim.dynamics.stepper import AeroSample, advance
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
 from insect_sim.graph.frames import (FRAME_BASE, FRAME_ODOM, WING_SIDES, WingFlapCache, fill_transform, wing_frame,
                                      wing_root_frame, wing_root_pose)
-from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds
+from insect_sim.graph.cdr import FlatLayout
+from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds, stamp_parts
 from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 EXIT_DONE = 0
@@ -180,7 +181,14 @@ class DynamicsNode(Node):
         self._publish_wing_roots()
         self._flap = WingFlapCache(s.system)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
-        self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS)
+        # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
+        self._state_layout, self._clock_layout = FlatLayout(BodyState), FlatLayout(Clock)
+        self._wrench_layout = FlatLayout(WrenchStamped)
+        w = self._wrench_layout.index
+        self._wrench_fields = [w(p) for p in ("header.stamp.sec", "header.stamp.nanosec", "wrench.force.x",
+                                              "wrench.force.z", "wrench.torque.y")]
+        self._sub_wrench = self.create_subscription(WrenchStamped, TOPIC_WRENCH, self._on_loads, LOCKSTEP_QOS,
+                                                    raw=True)
         # keep-all on both sides: every request is taken and answered (a burst overwrites nothing)
         self.create_service(InjectDisturbance, SERVICE_INJECT, self._on_inject, qos_profile=SERVICE_QOS)
         self.create_service(Trigger, SERVICE_RESET, self._on_reset, qos_profile=SERVICE_QOS)
@@ -311,24 +319,20 @@ class DynamicsNode(Node):
         kinematics node runs ahead of it), then the decimated standard views. ``dev`` is the
         deviation from the periodic orbit that the status check computed."""
         s = self.setup
-        t = self._k * s.system.dt_s
-        stamp = stamp_from_seconds(t)
-        y = self._y
+        k, spw = self._k, s.system.steps_per_wingbeat
+        t = k * s.system.dt_s
+        sec, nanosec = stamp_parts(t)
+        u, w, q, theta, x, z = self._y.tolist()
         sc = s.scales
-        msg = BodyState(step_index=self._k, wingbeat_index=self._k // s.system.steps_per_wingbeat,
-                        phase=(self._k % s.system.steps_per_wingbeat) / s.system.steps_per_wingbeat,
-                        u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]), theta_rad=float(y[3]),
-                        x_m=float(y[4]), z_m=float(y[5]), u_nd=sc.velocity_nd(float(y[0])),
-                        w_nd=sc.velocity_nd(float(y[1])), q_nd=sc.rate_nd(float(y[2])),
-                        x_nd=sc.length_nd(float(y[4])), z_nd=sc.length_nd(float(y[5])), time_nd=sc.time_nd(t),
-                        status=self._status)
-        msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad = dev.tolist()
-        msg.header.stamp = stamp
-        msg.header.frame_id = "body"
-        self._pub_state.publish(msg)
-        self._pub_clock.publish(Clock(clock=stamp))
-        if self._std_every and self._k % self._std_every == 0:
-            self._publish_standard(stamp, y)
+        # BodyState in message order (graph/cdr.py FlatLayout): header, indices, phase, the SI
+        # state, the non-dimensional state and time, the deviation, the status
+        self._pub_state.publish(self._state_layout.encode([
+            sec, nanosec, "body", k, k // spw, (k % spw) / spw, u, w, q, theta, x, z,
+            sc.velocity_nd(u), sc.velocity_nd(w), sc.rate_nd(q), sc.length_nd(x), sc.length_nd(z),
+            sc.time_nd(t), *dev.tolist(), self._status]))
+        self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
+        if self._std_every and k % self._std_every == 0:
+            self._publish_standard(stamp_from_seconds(t), self._y)
 
     def _publish_standard(self, stamp, y) -> None:
         odom = Odometry()
@@ -364,15 +368,17 @@ class DynamicsNode(Node):
             msg.transforms.append(tf)
         self._pub_tf_static.publish(msg)
 
-    def _on_loads(self, msg: WrenchStamped) -> None:
+    def _on_loads(self, data: bytes) -> None:
         if not self._started or self.finished.done():
             return
         s = self.setup
-        step = round((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / (s.system.dt_s * 1e9))
+        values = self._wrench_layout.decode(data)
+        sec, nanosec, force_x, force_z, torque_y = (values[i] for i in self._wrench_fields)
+        step = round((sec * 1_000_000_000 + nanosec) / (s.system.dt_s * 1e9))
         if step != self._k:
             self.get_logger().error(f"loads of step {step} received at step {self._k}: ignored")
             return
-        loads = AeroSample(self._k * s.system.dt_s, *longitudinal_loads_from_wrench(msg.wrench))
+        loads = AeroSample(self._k * s.system.dt_s, *longitudinal_loads_from_wrench(force_x, force_z, torque_y))
         self._y = advance(s.system, self._y, loads, self._k * s.system.dt_s, s.system.dt_s)
         self._k += 1
         self._last_progress = time.monotonic()

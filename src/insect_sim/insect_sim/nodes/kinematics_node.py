@@ -20,13 +20,14 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, WING_STATE_FIELDS
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
 
 from insect_sim.dynamics.stepper import kinematics_time_s, load_sample_time
-from insect_sim.graph.convert import fill_wing_state, stamp_from_seconds
+from insect_sim.graph.cdr import FlatLayout
+from insect_sim.graph.convert import stamp_parts
 from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 
@@ -51,8 +52,10 @@ class KinematicsNode(Node):
         self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
         self._next_step = 0
-        self._batch: dict[int, WingKinematics] = {}
-        self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        self._batch: dict[int, bytes] = {}
+        # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
+        self._layout, self._clock_layout = FlatLayout(WingKinematics), FlatLayout(Clock)
+        self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
@@ -76,21 +79,19 @@ class KinematicsNode(Node):
                   for k in steps.tolist()]
         phase = wingbeat_phase(s.system.kinematics, t_sample)
         for i, k in enumerate(steps.tolist()):
-            msg = WingKinematics(step_index=k, wingbeat_index=k // s.system.steps_per_wingbeat,
-                                 phase=float(phase[i]), time_s=float(t_sample[i]))
-            msg.header.stamp = stamp_from_seconds(k * dt)
-            msg.header.frame_id = "body"
-            fill_wing_state(msg.right, angles[i])
-            fill_wing_state(msg.left, angles[i])
-            self._batch[k] = msg
+            wing = [float(getattr(angles[i], attr)[0]) for _field, attr in WING_STATE_FIELDS]
+            # WingKinematics in message order: header, indices, phase, time, right and left wing
+            self._batch[k] = self._layout.encode([*stamp_parts(k * dt), "body", k, k // s.system.steps_per_wingbeat,
+                                                  float(phase[i]), float(t_sample[i]), *wing, *wing])
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, data: bytes) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
             self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {TOPIC_KINEMATICS}")
         if self._next_step == 0:
             for why in wait_for_named_subscribers(self, {TOPIC_KINEMATICS: self._pub}, self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
-        t = msg.clock.sec + msg.clock.nanosec * 1e-9
+        sec, nanosec = self._clock_layout.decode(data)
+        t = sec + nanosec * 1e-9
         step = int(round(t / self.setup.system.dt_s))
         self._publish_until(step + self._lead)
 
