@@ -3,7 +3,9 @@ side with the in-process coupled scheme at the same step count, and the real-tim
 (simulated seconds per wall second), for the hoverfly and the hawkmoth.
 
 The bus figure is timed between the first and the last ``/clock`` message seen by a monitor
-node in this process (so node start-up, trim and periodic-orbit solving are not counted).
+node in this process (so node start-up, trim and periodic-orbit solving are not counted). The
+transport limit (:mod:`insect_sim.bench.round_trip`) is measured after each run, in the same
+invocation, so the fraction of it compares figures taken under the same machine load.
 """
 
 from __future__ import annotations
@@ -60,15 +62,20 @@ def bench_bus(args: argparse.Namespace) -> int:
     spw, wb = args.steps_per_wingbeat, args.wingbeats
     print(f"bus benchmark: {wb} wingbeats at {spw} steps/wingbeat; kinematics, aero and dynamics "
           "nodes in separate processes (Fast DDS, localhost)")
+    from insect_sim.bench.round_trip import round_trip_s
     print(f"{'insect':>10} {'bus steps/s':>12} {'in-process steps/s':>19} {'bus/in-process':>15} "
-          f"{'real-time factor (bus)':>23}")
+          f"{'real-time factor (bus)':>23} {'round trip ms':>14} {'of the transport limit':>23}")
     for insect in args.insects:
         bus, _wall = bus_steps_per_s(insect, spw, wb)
         local = in_process_steps_per_s(insect, spw, wb)
+        # the transport limit, measured beside the run: a step needs at least one round trip
+        rt_s = round_trip_s()
         n_hz = load_insect(insect).wingbeat_frequency_hz
         rtf = bus / (spw * n_hz)              # simulated seconds per wall second
-        print(f"{insect:>10} {bus:12.0f} {local:19.0f} {bus / local:15.2f} {rtf:23.4f}", flush=True)
-    print("aim: at least 2000 lock-step steps/s on the bus")
+        print(f"{insect:>10} {bus:12.0f} {local:19.0f} {bus / local:15.2f} {rtf:23.4f} {rt_s * 1e3:14.3f} "
+              f"{bus * rt_s:23.2f}", flush=True)
+    print("aim: at least 2000 lock-step steps/s on the bus; the transport limit is 1 / round trip "
+          "(one small message there and back between two rclpy processes, lock-step QoS)")
     return 0
 
 

@@ -1,0 +1,95 @@
+"""The transport limit of the lock-step bus: the round trip of one small message between two
+rclpy processes (this one and an echo process), each with an EventsExecutor, on the lock-step
+QoS (reliable, keep-all). A lock-step step needs at least one such round trip (the body state
+goes to the aero node, its wrench comes back), so 1 / round trip is the most steps per second
+the bus can give, whatever the nodes compute.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+TOPIC_PING = "bench/round_trip/ping"
+TOPIC_PONG = "bench/round_trip/pong"
+
+
+def _echo_node(context):
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    from insect_sim.graph.contract import LOCKSTEP_QOS
+    node = rclpy.create_node("bench_round_trip_echo", context=context)
+    pub = node.create_publisher(Clock, TOPIC_PONG, LOCKSTEP_QOS)
+    node.create_subscription(Clock, TOPIC_PING, pub.publish, LOCKSTEP_QOS, raw=True)
+    return node
+
+
+def echo_main() -> int:
+    """The echo process: sends every ping back as it came, until stdin closes."""
+    import threading
+
+    from insect_sim.graph.process import NodeSession
+    closed = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), closed.set()), daemon=True).start()
+    with NodeSession(_echo_node) as session:
+        print("ready", flush=True)
+        while not closed.is_set():
+            session.executor.spin_once(timeout_sec=0.05)
+    return 0
+
+
+def round_trip_s(exchanges: int = 2000, warm_up: int = 200, timeout_s: float = 60.0) -> float:
+    """Mean wall time (s) of one ping -> echo -> pong exchange, the next ping sent when the
+    pong has arrived (lock-step, as the graph steps)."""
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    from insect_sim.graph.contract import LOCKSTEP_QOS
+    from insect_sim.graph.launcher import with_parent_death_signal
+    from insect_sim.graph.process import NodeSession
+    echo = subprocess.Popen(with_parent_death_signal((sys.executable, "-m", "insect_sim.bench.round_trip", "--echo"),
+                                                     __import__("os").getpid()),
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    received = [0]
+
+    def make(context):
+        node = rclpy.create_node("bench_round_trip", context=context)
+        node.create_subscription(Clock, TOPIC_PONG, lambda _data: received.__setitem__(0, received[0] + 1),
+                                 LOCKSTEP_QOS, raw=True)
+        return node
+    try:
+        if echo.stdout.readline().strip() != "ready":
+            raise RuntimeError("the round-trip echo process did not start")
+        with NodeSession(make) as session:
+            pub = session.node.create_publisher(Clock, TOPIC_PING, LOCKSTEP_QOS)
+            deadline = time.monotonic() + timeout_s
+            while pub.get_subscription_count() < 1 or session.node.count_publishers(TOPIC_PONG) < 1:
+                session.executor.spin_once(timeout_sec=0.05)
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the round-trip echo process did not match")
+            msg = Clock()
+            started = 0.0
+            for i in range(warm_up + exchanges):
+                if i == warm_up:
+                    started = time.perf_counter()
+                pub.publish(msg)
+                while received[0] <= i:
+                    session.executor.spin_once(timeout_sec=1.0)
+                    if time.monotonic() > deadline + timeout_s:
+                        raise RuntimeError(f"no pong for ping {i}")
+            return (time.perf_counter() - started) / exchanges
+    finally:
+        echo.stdin.close()
+        try:
+            echo.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            echo.kill()
+            echo.wait()
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--echo"]:
+        sys.exit(echo_main())
+    print(f"round trip: {round_trip_s() * 1e3:.3f} ms")
