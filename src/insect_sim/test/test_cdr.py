@@ -101,3 +101,43 @@ def test_bytes_that_do_not_fit_the_type_are_refused():
         canonical_cdr(b"\x00\x07\x00\x00" + data[4:], StabilityReport)
     with pytest.raises(CdrLayoutError):
         canonical_cdr(serialize_message(BodyState())[:20], BodyState)
+
+
+FLAT_TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "DisturbanceEvent", "LoadComponents",
+                                               "WingKinematics", "WingLoads", "WingState")]
+FLAT_TYPES += [("geometry_msgs.msg", "WrenchStamped"), ("rosgraph_msgs.msg", "Clock")]
+
+
+@pytest.mark.parametrize("module, name", FLAT_TYPES)
+def test_flat_layout_writes_the_serializer_bytes(module, name):
+    """FlatLayout.encode gives the serializer's bytes with zero padding (canonical_cdr), and
+    decode reads the values back, from its own bytes and from the serializer's (stale padding)."""
+    import operator
+
+    from rclpy.serialization import deserialize_message, serialize_message
+    from insect_sim.graph.cdr import FlatLayout
+    cls = _class(module, name)
+    layout = FlatLayout(cls)
+    rng = random.Random(name)
+    for _ in range(40):
+        msg = _random_message(cls, rng)
+        values = [operator.attrgetter(p)(msg) for p in layout.paths]
+        raw = serialize_message(msg)
+        encoded = layout.encode(values)
+        assert encoded == canonical_cdr(raw, cls)
+        assert deserialize_message(encoded, cls) == msg
+        assert layout.decode(raw) == values
+
+
+def test_flat_layout_refuses_what_it_cannot_lay_out():
+    from rclpy.serialization import serialize_message
+    from insect_msgs.msg import BodyState, StabilityReport
+    from insect_sim.graph.cdr import FlatLayout
+    with pytest.raises(CdrLayoutError, match="flat layout"):
+        FlatLayout(StabilityReport)          # sequences
+    layout = FlatLayout(BodyState)
+    data = serialize_message(BodyState(status="nonlinear"))
+    with pytest.raises(CdrLayoutError, match="runs past"):
+        layout.decode(data[:-4])
+    with pytest.raises(CdrLayoutError, match="little-endian"):
+        layout.decode(b"\x00\x00\x00\x00" + data[4:])
