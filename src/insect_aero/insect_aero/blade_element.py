@@ -50,6 +50,7 @@ import numpy as np
 
 from .insects import InsectParams
 from .kinematics import WingAngles
+from .loads_kernel import one_sample_loads
 from .planform import DEFAULT_STRIPS, Strips, hinge_position_m, make_strips
 from .wing_frames import WingFrames, mirror_to_left, wing_frames
 
@@ -62,6 +63,9 @@ CP_OFFSET_ND, CP_SLOPE_PER_RAD = 0.25, 0.25 / (math.pi / 2)
 
 _CL_PHASE_RAD = math.radians(CL_PHASE_DEG)
 _CD_PHASE_RAD = math.radians(CD_PHASE_DEG)
+# (offset, amplitude, frequency, phase rad) of the two fits, for the compiled one-sample loads
+_CL_FIT = np.array([CL_OFFSET, CL_AMPLITUDE, CL_FREQ, _CL_PHASE_RAD])
+_CD_FIT = np.array([CD_OFFSET, CD_AMPLITUDE, CD_FREQ, _CD_PHASE_RAD])
 
 
 def lift_coefficient(alpha_rad: np.ndarray) -> np.ndarray:
@@ -402,6 +406,12 @@ def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np
     Returns (max(N, B), 21): force and moment (N, N m; about the body CM, body axes) of the
     translational, rotational and added-mass parts, then the added-mass impulse (N s)."""
     k = model.strip_constants
+    if one_sample_loads is not None and air is None and len(geometry) == 1 and motion.shape[0] == 1:
+        # one sample, one body state: the compiled loops (loads_kernel.py), the same equations
+        out = np.empty((1, 3 * _N_OUT))
+        one_sample_loads(geometry.velocity[0], geometry.basis[0], motion[0], k.weights, k.half_rho_c_dr,
+                         k.quarter_chord, k.cp_slope_chord, k.arm_mid_chord, _CL_FIT, _CD_FIT, out[0])
+        return out
     strip, b = _strip_rows(model, geometry, motion, air)
     # strip sums, the q, u, w products of (B6, B9), and the outputs (see wing_geometry)
     coef = np.empty((b, _N_COEF))

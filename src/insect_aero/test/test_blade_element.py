@@ -306,3 +306,26 @@ def test_one_geometry_broadcasts_over_body_states():
         np.testing.assert_allclose(many.force_n[i], one.force_n[0], rtol=1e-14, atol=1e-14 * np.max(np.abs(one.force_n)))
         np.testing.assert_allclose(many.moment_nm[i], one.moment_nm[0], rtol=1e-14,
                                    atol=1e-14 * np.max(np.abs(one.moment_nm)))
+
+
+def test_compiled_one_sample_loads_agree_with_the_array_form():
+    """One sample and one body state go through the compiled loops (loads_kernel.py, numba is
+    pinned); the same sample among two takes the numpy array form: they agree to round-off, at
+    stroke reversal too (v_c through zero) and for a body moving in all of u, w, q."""
+    from insect_aero import loads_kernel
+    from insect_aero.blade_element import WingGeometry, body_motion_components, right_wing_load_array, wing_geometry
+    pytest.importorskip("numba")
+    assert loads_kernel.one_sample_loads is not None
+    kin = kinematics_for(HOVERFLY, math.radians(25), math.radians(35), math.radians(4))
+    angles = wing_angles(kin, sample_times(kin, 64))
+    table = wing_geometry(MODEL, angles)
+    for u, w, q in ((0.0, 0.0, 0.0), (0.3, -0.2, 15.0), (-0.5, 0.4, -40.0)):
+        motion = body_motion_components(BodyMotion(np.array([u]), np.array([w]), np.array([q])))
+        for j in range(len(angles)):
+            one = table.row(j)
+            compiled = right_wing_load_array(MODEL, one, motion)
+            two = WingGeometry(np.repeat(one.velocity, 2, axis=0), np.repeat(one.basis, 2, axis=0))
+            array = right_wing_load_array(MODEL, two, np.repeat(motion, 2, axis=0))[:1]
+            scale = np.max(np.abs(array.reshape(-1, 3)), axis=0)
+            np.testing.assert_allclose(compiled.reshape(-1, 3), array.reshape(-1, 3), rtol=0,
+                                       atol=1e-13 * np.max(scale))

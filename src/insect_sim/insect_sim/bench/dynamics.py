@@ -11,7 +11,10 @@
   frames, wing inertia and loads recomputed with numpy every stage), the baseline of the ratios.
 Plus the cost of one blade-element call for one sample (32 strips): right_wing_loads (frames,
 geometry and loads stages), wing_frames, the geometry stage with the frames given, the loads stage
-from a cached geometry, and one held-load RK4 step (``stepper.rk4_step``).  One core, wall time (best of repeats); printed, and as JSON with --json.
+from a cached geometry (one sample and one body state: the compiled loops of
+insect_aero/loads_kernel.py, whose first call in the process, compile or cache load, is timed
+apart before the rest), and one held-load RK4 step (``stepper.rk4_step``).  One core, wall time
+(best of repeats); printed, and as JSON with --json.
 """
 from __future__ import annotations
 
@@ -94,6 +97,27 @@ def _per_call_us(system, y0, number: int = 300, repeat: int = 5) -> dict[str, fl
             for name, fn in cases.items()}
 
 
+def _kernel_first_call(system, y0) -> dict:
+    """The first call of the compiled one-sample loads (insect_aero/loads_kernel.py) in this
+    process, timed before the measurements: numba compiles it, or loads the machine code cached
+    beside the module by an earlier process."""
+    from insect_aero import loads_kernel
+    from insect_aero.blade_element import BodyMotion, body_motion_components, right_wing_load_array, wing_geometry
+    from insect_aero.kinematics import wing_angles
+    if loads_kernel.one_sample_loads is None:
+        return {"compiled": False, "first_call_s": None, "source": "numba not installed: numpy form"}
+    import numba
+    motion = body_motion_components(BodyMotion(y0[0:1], y0[1:2], y0[2:3]))
+    # a geometry of its own: the system's phase table is built inside the timed table loop
+    geometry = wing_geometry(system.model, wing_angles(system.kinematics, 0.0))
+    started = time.perf_counter()
+    right_wing_load_array(system.model, geometry, motion)
+    first = time.perf_counter() - started
+    stats = loads_kernel.one_sample_loads.stats
+    source = "loaded from the cache" if stats.cache_hits else "compiled (now cached)" if stats.cache_misses else "already loaded"
+    return {"compiled": True, "first_call_s": first, "source": f"numba {numba.__version__}, {source}"}
+
+
 def bench_dynamics(args: argparse.Namespace) -> int:
     from insect_aero.insects import load_insect
     from insect_stability.trim import solve_trim
@@ -107,13 +131,17 @@ def bench_dynamics(args: argparse.Namespace) -> int:
     y0 = np.zeros(6)
     y0[0] = 0.001 * system.scales.velocity_m_s
     steps = int(wb * 64)
+    kernel = _kernel_first_call(system, y0)
 
     def timed(label, fn, wingbeats_done):
         print(f"bench dynamics: {label} ...", file=sys.stderr)
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         fn()
-        el = time.perf_counter() - t0
-        return {"label": label, "wingbeats": wingbeats_done, "seconds": el, "wingbeats_per_s": wingbeats_done / el}
+        el, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        # the CPU time of this process beside the wall time: on a shared machine the wall
+        # figure also counts the time other processes had the core
+        return {"label": label, "wingbeats": wingbeats_done, "seconds": el, "wingbeats_per_s": wingbeats_done / el,
+                "cpu_seconds": cpu, "wingbeats_per_cpu_s": wingbeats_done / cpu}
 
     rows = [
         timed("plain per-step loop (baseline)", lambda: _plain_loop(system, y0, steps), wb),
@@ -128,14 +156,21 @@ def bench_dynamics(args: argparse.Namespace) -> int:
     for r in rows:
         r["ratio_to_plain"] = r["wingbeats_per_s"] / base
     if getattr(args, "json", False):
-        json.dump({"insect": insect.name, "steps_per_wingbeat": 64, "rows": rows, "per_call_us": calls},
+        json.dump({"insect": insect.name, "steps_per_wingbeat": 64, "rows": rows, "per_call_us": calls,
+                   "loads_kernel": kernel},
                   sys.stdout, indent=2)
         print()
     else:
         print(f"{insect.name}, 64 steps/wingbeat, {wb:g} wingbeats per measurement, one core")
-        print(f"{'scheme':<40}{'wingbeats/s':>12}{'x plain':>9}")
+        print(f"{'scheme':<40}{'wingbeats/s':>12}{'x plain':>9}{'per CPU s':>11}")
         for r in rows:
-            print(f"{r['label']:<40}{r['wingbeats_per_s']:>12.1f}{r['ratio_to_plain']:>9.2f}")
+            print(f"{r['label']:<40}{r['wingbeats_per_s']:>12.1f}{r['ratio_to_plain']:>9.2f}"
+                  f"{r['wingbeats_per_cpu_s']:>11.1f}")
+        if kernel["compiled"]:
+            print(f"compiled one-sample loads: first call {kernel['first_call_s']:.2f} s ({kernel['source']}; "
+                  "not in the figures)")
+        else:
+            print(f"one-sample loads: {kernel['source']}")
         print("per call, one sample (us):")
         for name, us in calls.items():
             print(f"  {name:<46}{us:>8.1f}")

@@ -173,11 +173,14 @@ class TrajectoryBuffer:
         self.loads = [[] for _ in range(self.n_traj)]
         self.devs = [[] for _ in range(self.n_traj)]
 
-    def add(self, b: int, t: float, y: np.ndarray, load: np.ndarray, dev: np.ndarray) -> None:
+    def add(self, b: int, t: float, y: np.ndarray, load, dev: np.ndarray) -> None:
+        """Record one step. ``y`` is copied (a run loop may update its state rows in place);
+        ``load`` (3 floats) and ``dev`` (4,) must not change afterwards (they are kept as given
+        and turned into arrays in :meth:`results`)."""
         self.times[b].append(t)
         self.states[b].append(np.array(y, dtype=float))
-        self.loads[b].append(np.array(load, dtype=float))
-        self.devs[b].append(np.array(dev, dtype=float))
+        self.loads[b].append(load)
+        self.devs[b].append(dev)
 
     def results(self, scheme: str, insect: str, spw: int, steps: int,
                 monitor: StatusMonitor) -> list[SimulationResult]:
@@ -187,8 +190,8 @@ class TrajectoryBuffer:
             status, msg = monitor.status_of(b, done, steps, spw)
             out.append(SimulationResult(scheme, insect, spw, np.array(self.times[b]),
                                         np.array(self.states[b]).reshape(-1, 6),
-                                        np.array(self.loads[b]).reshape(-1, 3),
-                                        np.array(self.devs[b]).reshape(-1, 4), status, msg,
+                                        np.array(self.loads[b], dtype=float).reshape(-1, 3),
+                                        np.array(self.devs[b], dtype=float).reshape(-1, 4), status, msg,
                                         monitor.first_nonlinear[b], steps))
         return out
 
