@@ -29,7 +29,7 @@ from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOA
 from insect_sim.graph.cdr import FlatLayout
 from insect_sim.graph.contract import WING_STATE_FIELDS
 from insect_sim.graph.convert import angles_from_values, wrench_values_ros
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
 from insect_sim.graph.sim_setup import declare_insect
 
@@ -101,8 +101,9 @@ class AeroNode(Node):
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
-        self.create_subscription(WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS, raw=True)
-        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS, raw=True)
+        self._subs = (LateSubscription(self, WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS,
+                                       raw=True),
+                      LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS, raw=True))
         self._ready = False
         self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips")
 

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS, WING_STATE_FIELDS
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import WingKinematics
 
@@ -55,7 +55,7 @@ class KinematicsNode(Node):
         self._batch: dict[int, bytes] = {}
         # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
         self._layout, self._clock_layout = FlatLayout(WingKinematics), FlatLayout(Clock)
-        self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
+        self._sub_clock = LateSubscription(self, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
