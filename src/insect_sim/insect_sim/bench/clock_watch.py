@@ -33,8 +33,10 @@ class ClockWatch:
         from rosgraph_msgs.msg import Clock
 
         from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK
+        from insect_sim.graph.endpoints import LateSubscription
         node = rclpy.create_node('bench_clock_watch', context=context)
-        node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        # created once /clock has a publisher, so that no early /clock is lost (graph/endpoints.py)
+        self._subscription = LateSubscription(node, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
         return node
 
     def _spin(self) -> None:
