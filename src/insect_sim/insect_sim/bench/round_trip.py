@@ -7,6 +7,7 @@ the bus can give, whatever the nodes compute.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -20,9 +21,11 @@ def _echo_node(context):
     from rosgraph_msgs.msg import Clock
 
     from insect_sim.graph.contract import LOCKSTEP_QOS
+    from insect_sim.graph.endpoints import LateSubscription
     node = rclpy.create_node("bench_round_trip_echo", context=context)
     pub = node.create_publisher(Clock, TOPIC_PONG, LOCKSTEP_QOS)
-    node.create_subscription(Clock, TOPIC_PING, pub.publish, LOCKSTEP_QOS, raw=True)
+    # readers created once their writer is known, as the graph's (no early message lost)
+    node.round_trip_subscription = LateSubscription(node, Clock, TOPIC_PING, pub.publish, LOCKSTEP_QOS, raw=True)
     return node
 
 
@@ -50,14 +53,15 @@ def round_trip_s(exchanges: int = 2000, warm_up: int = 200, timeout_s: float = 6
     from insect_sim.graph.launcher import with_parent_death_signal
     from insect_sim.graph.process import NodeSession
     echo = subprocess.Popen(with_parent_death_signal((sys.executable, "-m", "insect_sim.bench.round_trip", "--echo"),
-                                                     __import__("os").getpid()),
+                                                     os.getpid()),
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     received = [0]
 
     def make(context):
+        from insect_sim.graph.endpoints import LateSubscription
         node = rclpy.create_node("bench_round_trip", context=context)
-        node.create_subscription(Clock, TOPIC_PONG, lambda _data: received.__setitem__(0, received[0] + 1),
-                                 LOCKSTEP_QOS, raw=True)
+        node.round_trip_subscription = LateSubscription(
+            node, Clock, TOPIC_PONG, lambda _data: received.__setitem__(0, received[0] + 1), LOCKSTEP_QOS, raw=True)
         return node
     try:
         if echo.stdout.readline().strip() != "ready":
@@ -65,10 +69,12 @@ def round_trip_s(exchanges: int = 2000, warm_up: int = 200, timeout_s: float = 6
         with NodeSession(make) as session:
             pub = session.node.create_publisher(Clock, TOPIC_PING, LOCKSTEP_QOS)
             deadline = time.monotonic() + timeout_s
-            while pub.get_subscription_count() < 1 or session.node.count_publishers(TOPIC_PONG) < 1:
+            while (pub.get_subscription_count() < 1 or session.node.round_trip_subscription.subscription is None
+                   or session.node.round_trip_subscription.subscription.get_publisher_count() < 1):
                 session.executor.spin_once(timeout_sec=0.05)
                 if time.monotonic() > deadline:
                     raise RuntimeError("the round-trip echo process did not match")
+            deadline = time.monotonic() + timeout_s
             msg = Clock()
             started = 0.0
             for i in range(warm_up + exchanges):
@@ -77,8 +83,8 @@ def round_trip_s(exchanges: int = 2000, warm_up: int = 200, timeout_s: float = 6
                 pub.publish(msg)
                 while received[0] <= i:
                     session.executor.spin_once(timeout_sec=1.0)
-                    if time.monotonic() > deadline + timeout_s:
-                        raise RuntimeError(f"no pong for ping {i}")
+                    if time.monotonic() > deadline:
+                        raise RuntimeError(f"the round trips took more than {timeout_s} s (at ping {i})")
             return (time.perf_counter() - started) / exchanges
     finally:
         echo.stdin.close()
