@@ -90,8 +90,10 @@ def _body_state(k: int, spw: int = 64):
 
 
 def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
-               payload: Callable[[bytes, int], bytes] | None = None, count: int = 40) -> Path:
-    """A real MCAP bag of BodyState and DisturbanceEvent, with an optional fault."""
+               payload: Callable[[bytes, int], bytes] | None = None, count: int = 40,
+               namespaces=('/insect',)) -> Path:
+    """A real MCAP bag of BodyState and DisturbanceEvent (of the graph in each namespace), with
+    an optional fault."""
     from rclpy.serialization import serialize_message
 
     from insect_sim.recording.bag_io import BagWriter
@@ -100,10 +102,11 @@ def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
 
     state, event = 'insect_msgs/msg/BodyState', 'insect_msgs/msg/DisturbanceEvent'
     with BagWriter(path) as writer:
-        writer.add_topic('/insect/body_state', state, definition or full_definition(state),
-                         profiles_to_yaml([QosValues()]))
-        writer.add_topic('/insect/disturbance_events', event, full_definition(event),
-                         profiles_to_yaml([QosValues()]))
+        for ns in namespaces:
+            writer.add_topic(f'{ns}/body_state', state, definition or full_definition(state),
+                             profiles_to_yaml([QosValues()]))
+            writer.add_topic(f'{ns}/disturbance_events', event, full_definition(event),
+                             profiles_to_yaml([QosValues()]))
         for k in range(count):
             msg = _body_state(k)
             if mutate is not None:
@@ -111,7 +114,8 @@ def _write_bag(path: Path, *, definition: str | None = None, mutate=None,
             data = serialize_message(msg)
             if payload is not None:
                 data = payload(data, k)
-            writer.write('/insect/body_state', data, k * 97_656, k * 97_656)
+            for ns in namespaces:
+                writer.write(f'{ns}/body_state', data, k * 97_656, k * 97_656)
     return path
 
 
@@ -158,6 +162,7 @@ BAGS: dict[str, Callable[[Path], Path]] = {
         p, payload=lambda data, k: data[: len(data) // 2] if k == 7 else data),
     'nan_states.mcap': sample_bag_with_nan,
     'good_small.mcap': lambda p: _write_bag(p),
+    'two_graphs.mcap': lambda p: _write_bag(p, namespaces=('/hf', '/hm')),
 }
 
 
@@ -280,6 +285,18 @@ for cmd in ('simulate', 'identify'):
     add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
                                      'hoverfly'), r"--inflow: .*paper's derivatives as they are")
 
+# --inflow / --aero of the bus graph (launch, demo): the same checks, before any process or file
+for cmd, base in (('launch', ('launch', '--no-estimator', '--quiet')), ('demo', ('demo', '--out', '{tmp}/d'))):
+    keep = {'not_written': ('d',)} if cmd == 'demo' else {}
+    add(f'{cmd}-inflow-local', (*base, '--inflow', 'local'), r"--inflow: .*takes none or uniform", **keep)
+    add(f'{cmd}-inflow-unknown', (*base, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'", **keep)
+    add(f'{cmd}-inflow-k', (*base, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor', **keep)
+    add(f'{cmd}-inflow-with-paper', (*base, '--inflow', 'uniform', '--aero', 'paper_derivatives'),
+        r"--inflow: .*paper's derivatives as they are", **keep)
+    add(f'{cmd}-aero-unknown', (*base, '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'", **keep)
+    add(f'{cmd}-aero-not-paper-insect', (*base, '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+        r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'", **keep)
+
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')
 TRIM = rf'{YAML_FILE}: no hovering trim for hoverfly: best residuals'
@@ -366,6 +383,12 @@ add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--rec
 add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
     r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
 add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+for value, reason in (('/h f', 'only letters'), ('/', 'root namespace'), ('/hf/', 'trailing'),
+                      ('/2hf', 'must not start with a digit'), ('a//b', 'empty name')):
+    add(f'launch-namespace-{value}', (*LAUNCH, '--namespace', value),
+        rf'--namespace: not a graph namespace: .*{reason}')
+add('demo-namespace-bad', ('demo', '--out', '{tmp}/d', '--namespace', '/h-f'),
+    r'--namespace: not a graph namespace: .*only letters', not_written=('d',))
 add('launch-insect-yaml', (*LAUNCH, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2',
     t1('pitch_inertia_kg_m2', '1.84e-30'))
 
@@ -416,6 +439,8 @@ add('record-discovery-nan', ('record', '{tmp}/r.mcap', '--discovery-period', 'na
     r'--discovery-period: .*finite', not_written=('r.mcap',))
 add('record-discovery-negative', ('record', '{tmp}/r.mcap', '--discovery-period', '-1'),
     r'--discovery-period: .*positive', not_written=('r.mcap',))
+add('record-namespace-bad', ('record', '{tmp}/r.mcap', '--namespace', '/9'),
+    r'--namespace: not a graph namespace: .*must not start with a digit', not_written=('r.mcap',))
 add('record-chunk-size-0', ('record', '{tmp}/r.mcap', '--chunk-size', '0'),
     r'--chunk-size: .*at least', not_written=('r.mcap',))
 
@@ -446,6 +471,13 @@ add('analyze-bag-out-existing-json', (*AB, str(SAMPLE_BAG), '--out', '{tmp}/o2')
     existing=('o2/bag_analysis.json',))
 add('analyze-bag-unknown-topic', (*AB, str(SAMPLE_BAG), '--state-topic', '/nope'),
     r"no topic '/nope' in the bag")
+add('analyze-bag-namespace-bad', (*AB, str(SAMPLE_BAG), '--namespace', '/hf/'),
+    r'--namespace: not a graph namespace: .*trailing')
+add('analyze-bag-namespace-absent', (*AB, str(SAMPLE_BAG), '--namespace', '/hf'),
+    r"no topic '/hf/body_state', '/hf/disturbance_events' in the bag")
+add('analyze-bag-several-namespaces', (*AB, '{tmp}/two_graphs.mcap', '--insect', 'hoverfly'),
+    r'{tmp}/two_graphs\.mcap: the bag holds the graphs of several namespaces \(/hf, /hm\): give --namespace',
+    files=('two_graphs.mcap',))
 add('analyze-bag-insect-yaml', (*AB, str(SAMPLE_BAG), '--insect', '{yaml}'),
     rf'{YAML_FILE}: table1\.flip_fraction|{YAML_FILE}: model\.flip_fraction', md('flip_fraction', '0.9'))
 
@@ -516,7 +548,25 @@ add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*posit
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
-for node in ('kinematics_node', 'dynamics_node'):
+# the load-model parameters (graph/sim_setup.py): inflow on every node, aero on those that run the loads
+for node in NODES:
+    add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
+        r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
+        how='node')
+    add(f'node-{node}-inflow-k', (node, '--ros-args', '-p', 'inflow:=uniform:9'),
+        r"ERROR.*parameter inflow: inflow 'uniform:9': induced_power_factor must be in \[0\.5, 3\]", how='node')
+    add(f'node-{node}-inflow-number', (node, '--ros-args', '-p', 'inflow:=1.5'),
+        r'ERROR.*parameter inflow: ', how='node')
+for node in ('dynamics_node', 'aero_node', 'estimator_node'):
+    add(f'node-{node}-aero-unknown', (node, '--ros-args', '-p', 'aero:=cfd'),
+        r"ERROR.*parameter aero: unknown aero model 'cfd'", how='node')
+    add(f'node-{node}-aero-not-paper-insect', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                               '-p', 'insect:=bumblebee'),
+        r"ERROR.*parameter aero: paper_derivatives: the paper has no Table 3 for 'bumblebee'", how='node')
+    add(f'node-{node}-aero-with-inflow', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                          '-p', 'inflow:=uniform'),
+        r"ERROR.*parameter inflow: .*paper_derivatives takes the paper's derivatives as they are", how='node')
+for node in ('kinematics_node', 'dynamics_node', 'aero_node'):
     add(f'node-{node}-steps-4', (node, '--ros-args', '-p', 'steps_per_wingbeat:=4'),
         r'ERROR.*parameter steps_per_wingbeat: ', how='node')
     add(f'node-{node}-load-mode', (node, '--ros-args', '-p', 'load_mode:=bogus'),
@@ -533,6 +583,8 @@ add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 
     r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
 add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
+add('executable-aero-inflow-local', ('aero_node', '--ros-args', '-p', 'inflow:=local'),
+    r"ERROR.*parameter inflow: inflow 'local'", how='executable')
 add('node-dynamics-script-not-json', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=nojson'),
     r'ERROR.*parameter disturbance_script: disturbance_script is not valid JSON', how='node')
 add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=[{'),
@@ -541,6 +593,13 @@ add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance
 add('node-dynamics-script-too-large', ('dynamics_node', '--ros-args', '-p',
                                        """disturbance_script:='[{"at_step": 5, "values": {"du_nd": 0.9}}]'"""),
     r'ERROR.*parameter disturbance_script: velocity change \|du\| = 0\.9 exceeds', how='node')
+for node, value, reason in (('dynamics_node', '/hf/', "does not start with one"),
+                            ('aero_node', 'hf', "ends with '/'"), ('dynamics_node', 'h f/', 'only letters')):
+    add(f'node-{node}-frame-prefix-{value}', (node, '--ros-args', '-p', f"frame_prefix:='{value}'"),
+        rf"ERROR.*parameter frame_prefix: '{value}': .*{reason}", how='node')
+add('node-kinematics-required-subscribers', ('kinematics_node', '--ros-args', '-p',
+                                             "required_subscribers:=['wing kinematics=aero']"),
+    r"ERROR.*parameter required_subscribers: required_subscribers: 'wing kinematics=aero': ", how='node')
 add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bogus'),
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),

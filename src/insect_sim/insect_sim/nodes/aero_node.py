@@ -4,9 +4,9 @@ A thin adapter over the two stages of :func:`insect_aero.blade_element.right_win
 (``wing_geometry`` then ``right_wing_load_array``, the same arithmetic as the in-process coupled
 scheme): messages are paired by ``step_index`` so arrival order does not matter. The lock-step
 messages are read and written as bytes through flat CDR layouts (graph/cdr.py), the same bytes
-the rmw serializer writes, without Python message objects. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``/insect/aero_wrench``
+the rmw serializer writes, without Python message objects. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``aero_wrench``
 (base_link, REP 103; the dynamics node steps with it), and the full breakdown (total, per wing,
-translational / rotational / added-mass parts, paper axes) on ``/insect/aero_loads``.
+translational / rotational / added-mass parts, paper axes) on ``aero_loads`` (relative names: in the node's namespace).
 """
 
 from __future__ import annotations
@@ -21,17 +21,17 @@ from rclpy.node import Node
 from insect_msgs.msg import AeroLoads, BodyState, WingKinematics
 
 from insect_aero.blade_element import (WingLoadBreakdown, breakdown_from_array, pair_longitudinal_loads_one,
-                                       right_wing_load_array, wing_geometry, wing_model)
-from insect_aero.insects import load_insect
-from insect_aero.nondim import reference_scales
-from insect_sim.graph.contract import (LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
+                                       right_wing_load_array, wing_geometry)
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.cdr import FlatLayout
 from insect_sim.graph.contract import WING_STATE_FIELDS
 from insect_sim.graph.convert import angles_from_values, wrench_values_ros
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
-from insect_sim.graph.process import parameter_value, run_nodes, wait_for_subscribers
-from insect_sim.graph.sim_setup import declare_insect
+from insect_sim.dynamics.stepper import kinematics_time_s
+from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.frames import FRAME_BASE
+from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_parameters
 
 
 #: phases whose geometry is kept (a wingbeat has steps_per_wingbeat of them)
@@ -53,37 +53,49 @@ def wing_loads_values(b: WingLoadBreakdown) -> list[float]:
     return out
 
 
-def wrench_values(loads: np.ndarray) -> list[float]:
-    """The pair's total wrench in REP 103 base_link (force x, y, z, torque x, y, z) from the
-    right wing's load array (1, 21): the longitudinal loads (:func:`pair_longitudinal_loads_one`,
-    bit-identical to ``both_wings().total``) with the lateral ones zero (the mirror image cancels
-    them exactly), y and z with their signs flipped (paper axes -> REP 103)."""
+def pair_total(loads: np.ndarray) -> tuple[list[float], list[float]]:
+    """The wing pair's total force and moment (paper axes) from the right wing's load array
+    (1, 21): the longitudinal loads (:func:`pair_longitudinal_loads_one`, bit-identical to
+    ``both_wings().total``) with the lateral ones zero (the mirror image cancels them exactly)."""
     fx, fz, my = pair_longitudinal_loads_one(loads)
-    return wrench_values_ros((fx, 0.0, fz), (0.0, my, 0.0))
+    return [fx, 0.0, fz], [0.0, my, 0.0]
 
 
-def breakdown_values(loads: np.ndarray, scales) -> list[float]:
+def wrench_values(force_n, moment_nm) -> list[float]:
+    """The Wrench values (force x, y, z, torque x, y, z) in REP 103 base_link of a paper-axes
+    force and moment (y and z flip sign)."""
+    return wrench_values_ros(force_n, moment_nm)
+
+
+def breakdown_values(loads: np.ndarray, scales, total=None) -> list[float]:
     """The AeroLoads values after the step index, from the right wing's load array (1, 21):
-    total, right and left wing loads (paper axes), then the non-dimensional longitudinal loads."""
+    total, right and left wing loads (paper axes), then the non-dimensional longitudinal loads;
+    ``total`` (force, moment), if given, replaces the pair's total (the paper_derivatives model)."""
     right = breakdown_from_array(loads)
     pair = right.both_wings()
-    f, m = pair.total.force_n[0], pair.total.moment_nm[0]
-    return [*wing_loads_values(pair), *wing_loads_values(right), *wing_loads_values(right.mirrored()),
+    values = wing_loads_values(pair)
+    f, m = (pair.total.force_n[0].tolist(), pair.total.moment_nm[0].tolist()) if total is None else total
+    values[0:6] = [float(v) for v in (*f, *m)]
+    return [*values, *wing_loads_values(right), *wing_loads_values(right.mirrored()),
             float(f[0]) / scales.force_n, float(f[2]) / scales.force_n, float(m[1]) / scales.moment_nm]
 
 
 class AeroNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("aero", **kwargs)
-        insect_name = declare_insect(self)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("aero", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
+        # the load model (inflow, aero) and the time step it needs: the same setup as the
+        # dynamics node's, so both integrate one model
+        self._setup = declare_simulation_parameters(self)
+        frame_prefix = declare_frame_prefix(self)
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions of the loads topic to wait for before the first publish",
                 read_only=True)).value
-        with parameter_value("insect"):
-            self._insect = load_insect(insect_name)
-        self._model = wing_model(self._insect)
-        self._scales = reference_scales(self._insect)
+        self._insect = self._setup.insect
+        self._system = self._setup.system
+        self._model = self._system.model
+        self._scales = self._setup.scales
         # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
         self._kin_layout, self._state_layout = FlatLayout(WingKinematics), FlatLayout(BodyState)
         self._loads_layout, self._wrench_layout = FlatLayout(AeroLoads), FlatLayout(WrenchStamped)
@@ -99,13 +111,15 @@ class AeroNode(Node):
         # the total of the wing pair in ROS conventions: what the dynamics node steps with (a
         # small message; deserialising the full breakdown cost the dynamics node ~0.35 ms a step)
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
+        self._wrench_frame = frame_prefix + FRAME_BASE
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
         self._subs = (LateSubscription(self, WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS,
                                        raw=True),
                       LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS, raw=True))
         self._ready = False
-        self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips")
+        self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips; "
+                               f"aero {self._setup.aero}, inflow {self._setup.inflow.label}")
 
     def _on_kinematics(self, data: bytes) -> None:
         values = self._kin_layout.decode(data)
@@ -129,18 +143,22 @@ class AeroNode(Node):
             # the dynamics node (and a recorder) on the wrench; only a recorder on the breakdown
             wait_for_subscribers(self, [(self._pub_wrench, self._min_subscribers),
                                         (self._pub, self._min_subscribers - 1)], timeout_s=30.0)
-            publishers = {TOPIC_WRENCH: self._pub_wrench, TOPIC_LOADS: self._pub}
-            for why in wait_for_named_subscribers(self, publishers, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, [self._pub_wrench, self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
             self._ready = True
         sec, nanosec, _step, u, w, q = state
-        loads = self.compute(right, u, w, q)
+        be_u, be_w, be_q, reference = self._blade_element_motion(step, u, w, q)
+        loads = self.compute(right, be_u, be_w, be_q)
+        f, m = pair_total(loads)
+        if reference is not None:
+            f, m = self._paper_total(f, m, reference, u, w, q)
         # the wrench first: it is what the dynamics node waits for
-        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, "base_link",
-                                                             *wrench_values(loads)]))
+        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, self._wrench_frame,
+                                                             *wrench_values(f, m)]))
         if self._pub.get_subscription_count():        # the breakdown only for a listener
+            total = None if reference is None else (f, m)
             self._pub.publish(self._loads_layout.encode([sec, nanosec, "body", step,
-                                                         *breakdown_values(loads, self._scales)]))
+                                                         *breakdown_values(loads, self._scales, total)]))
 
     def _geometry(self, right: tuple[float, ...]):
         """Stage (a) of the loads (body-motion independent) for these wing angles, cached by
@@ -158,6 +176,26 @@ class AeroNode(Node):
         angles ``right`` (WingAngles order) and the body motion u, w (m/s), q (rad/s)."""
         motion = np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]])
         return right_wing_load_array(self._model, self._geometry(right), motion)
+
+    def _blade_element_motion(self, step: int, u: float, w: float, q: float):
+        """(u, w, q) of the blade-element loads and the paper model's reference state x_o(t)
+        (None for blade_element), as the in-process stepper takes them
+        (``insect_sim.dynamics.stepper``): the state the strips see with the uniform inflow
+        (``InflowShift.shifted``), x_o at the step's kinematics time with paper_derivatives."""
+        system = self._system
+        if system.deviation_loads is not None:
+            reference = system.deviation_loads.reference(kinematics_time_s(system, step, self._setup.load_mode))
+            return (*reference, reference)
+        if system.inflow_shift is not None:
+            u, w = system.inflow_shift.shifted(u, w, q)
+        return u, w, q, None
+
+    def _paper_total(self, f, m, reference, u: float, w: float, q: float):
+        """The pair's force and moment of paper_derivatives: the blade-element loads on the
+        reference orbit plus the paper's derivatives times the deviation (``DeviationLoads.loads``);
+        the per-wing and per-part fields stay the blade-element loads on the reference orbit."""
+        fx, fz, my = self._system.deviation_loads.loads((f[0], f[2], m[1]), reference, u, w, q)
+        return [fx, f[1], fz], [m[0], my, m[2]]
 
 
 def main(args=None) -> int:
