@@ -27,6 +27,8 @@ TOPIC_TF = "/tf"
 TOPIC_TF_STATIC = "/tf_static"
 TOPIC_IDENTIFIED = "stability/identified"
 TOPIC_DERIVATIVE_MODES = "stability/derivatives"
+#: visualization_msgs/MarkerArray of the body and wings (the visualizer node; latched)
+TOPIC_MARKERS = "markers"
 SERVICE_INJECT = "inject_disturbance"
 SERVICE_RESET = "reset_to_trim"
 #: longest namespace accepted (rmw's limit on a namespace, RMW_NAMESPACE_MAX_LENGTH, less room
