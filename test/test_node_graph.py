@@ -422,11 +422,9 @@ def _model_parameters(**model):
 def test_aero_node_loads_are_the_simulations_for_each_model(ros_context):
     """The aero node's wrench for a step equals ``stepper.pair_loads`` of the same model (the
     in-process loads), off the orbit too, for every load model; the breakdown's total is it."""
-    from insect_msgs.msg import BodyState
-
     from insect_sim.dynamics.stepper import pair_loads
     from insect_sim.graph.convert import longitudinal_loads_from_wrench
-    from insect_sim.nodes.aero_node import AeroNode
+    from insect_sim.nodes.aero_node import AeroNode, breakdown_values, wrench_values
     from insect_sim.nodes.kinematics_node import KinematicsNode
     for model in ({}, {"inflow": "uniform:1.2"}, {"aero": "paper_derivatives"}):
         aero = AeroNode(context=ros_context, parameter_overrides=_model_parameters(**model))
@@ -437,13 +435,16 @@ def test_aero_node_loads_are_the_simulations_for_each_model(ros_context):
             step = 3 * SPW + 5
             kin._prepare_batch(step, size=1)
             y = np.array(find_periodic_orbit(system, scheme="coupled").samples[5]) + [0.02, -0.01, 0.3, 0, 0, 0]
-            state = BodyState(step_index=step, u_m_s=float(y[0]), w_m_s=float(y[1]), q_rad_s=float(y[2]))
-            out = aero.compute(kin._batch[step], state)
+            # the kinematics node's bytes of the step, read as the aero node reads them
+            values = aero._kin_layout.decode(kin._batch[step])
+            right = tuple(values[i] for i in aero._kin_right)
+            loads, f, m, paper = aero.model_loads(right, step, float(y[0]), float(y[1]), float(y[2]))
             expected = pair_loads(system, kinematics_time_s(system, step, "midpoint"), y)
-            got = longitudinal_loads_from_wrench(aero._wrench.wrench)
+            wrench = wrench_values(f, m)
+            got = longitudinal_loads_from_wrench(wrench[0], wrench[2], wrench[4])
             assert np.allclose(got, expected, rtol=1e-13, atol=0), (model, got, expected)
-            total = out.total.total
-            assert np.allclose((total.force_n.x, total.force_n.z, total.moment_nm.y), expected, rtol=1e-13, atol=0)
+            total = breakdown_values(loads, aero._scales, (f, m) if paper else None)[:6]   # the pair's total
+            assert np.allclose((total[0], total[2], total[4]), expected, rtol=1e-13, atol=0)
         finally:
             aero.destroy_node()
             kin.destroy_node()

@@ -26,7 +26,7 @@ def test_aero_node_bytes_are_the_filled_messages():
     from geometry_msgs.msg import WrenchStamped
     from insect_msgs.msg import AeroLoads
     from insect_aero.blade_element import body_motion_components, right_wing_load_array, wing_geometry
-    from insect_sim.nodes.aero_node import breakdown_values, wrench_values
+    from insect_sim.nodes.aero_node import breakdown_values, pair_total, wrench_values
     insect = load_insect("hoverfly")
     kin = solve_trim(insect).require().kinematics
     model, scales = wing_model(insect), reference_scales(insect)
@@ -54,5 +54,5 @@ def test_aero_node_bytes_are_the_filled_messages():
         w.header.frame_id = "base_link"
         w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = float(f[0]), -float(f[1]), -float(f[2])
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(m[0]), -float(m[1]), -float(m[2])
-        encoded = FlatLayout(WrenchStamped).encode([1, 250, "base_link", *wrench_values(array)])
+        encoded = FlatLayout(WrenchStamped).encode([1, 250, "base_link", *wrench_values(*pair_total(array))])
         assert encoded == canonical_cdr(serialize_message(w), WrenchStamped)

@@ -147,18 +147,25 @@ class AeroNode(Node):
                 self.get_logger().error(f"not matched: {why}")
             self._ready = True
         sec, nanosec, _step, u, w, q = state
+        loads, f, m, paper = self.model_loads(right, step, u, w, q)
+        # the wrench first: it is what the dynamics node waits for
+        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, self._wrench_frame,
+                                                             *wrench_values(f, m)]))
+        if self._pub.get_subscription_count():        # the breakdown only for a listener
+            self._pub.publish(self._loads_layout.encode([
+                sec, nanosec, "body", step, *breakdown_values(loads, self._scales, (f, m) if paper else None)]))
+
+    def model_loads(self, right: tuple[float, ...], step: int, u: float, w: float, q: float):
+        """The loads of step ``step`` for the wing angles ``right`` (WingAngles order) and the
+        body state u, w (m/s), q (rad/s) under the node's load model: (the right wing's
+        blade-element load array (1, 21), the pair's total force and moment (paper axes), whether
+        the total is the paper_derivatives model's rather than the array's)."""
         be_u, be_w, be_q, reference = self._blade_element_motion(step, u, w, q)
         loads = self.compute(right, be_u, be_w, be_q)
         f, m = pair_total(loads)
         if reference is not None:
             f, m = self._paper_total(f, m, reference, u, w, q)
-        # the wrench first: it is what the dynamics node waits for
-        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, self._wrench_frame,
-                                                             *wrench_values(f, m)]))
-        if self._pub.get_subscription_count():        # the breakdown only for a listener
-            total = None if reference is None else (f, m)
-            self._pub.publish(self._loads_layout.encode([sec, nanosec, "body", step,
-                                                         *breakdown_values(loads, self._scales, total)]))
+        return loads, f, m, reference is not None
 
     def _geometry(self, right: tuple[float, ...]):
         """Stage (a) of the loads (body-motion independent) for these wing angles, cached by
