@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -180,15 +181,19 @@ class BodyWingSystem:
     def period_s(self) -> float:
         return self.kinematics.period_s
 
-    @property
+    @cached_property
     def dt_s(self) -> float:
+        # cached: the steppers read it several times a step (a frozen field's function)
         return self.period_s / self.steps_per_wingbeat
+
+    @cached_property
+    def _half_step_s(self) -> float:
+        return 0.5 * self.dt_s
 
     def table_index(self, t_s: float) -> int | None:
         """Index of ``t_s`` in the half-step table, or None if it is not (to 1e-9 of a half step)
         on the table grid."""
-        h = 0.5 * self.dt_s
-        x = t_s / h
+        x = t_s / self._half_step_s
         j = round(x)
         if abs(x - j) > 1e-9 * max(1.0, abs(x)):
             return None
@@ -199,6 +204,16 @@ class BodyWingSystem:
         if j is not None:
             return self._rows[j]
         return self.terms_direct(np.array([t_s])).row(0)
+
+    def step_terms(self, t_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:
+        """The terms at the RK4 stage times t, t + dt/2, t + dt of a step: when ``t_s`` is on
+        the table grid and ``dt_s`` is the system's step, the next two table rows (one look-up
+        instead of three)."""
+        j = self.table_index(t_s) if dt_s == self.dt_s else None
+        if j is None:
+            return self.terms_at(t_s), self.terms_at(t_s + 0.5 * dt_s), self.terms_at(t_s + dt_s)
+        rows, n2 = self._rows, 2 * self.steps_per_wingbeat
+        return rows[j], rows[(j + 1) % n2], rows[(j + 2) % n2]
 
     def terms_direct(self, t_s: np.ndarray) -> PhaseTerms:
         angles = wing_angles(self.kinematics, t_s)

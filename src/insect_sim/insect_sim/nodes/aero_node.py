@@ -1,8 +1,10 @@
 """Aero node: wing kinematics of step k + body state of step k -> aerodynamic loads of step k.
 
 A thin adapter over the two stages of :func:`insect_aero.blade_element.right_wing_loads`
-(``wing_geometry`` then ``wing_loads``, the same arithmetic as the in-process coupled scheme): messages are paired by ``step_index`` so arrival order does not
-matter. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``aero_wrench``
+(``wing_geometry`` then ``right_wing_load_array``, the same arithmetic as the in-process coupled
+scheme): messages are paired by ``step_index`` so arrival order does not matter. The lock-step
+messages are read and written as bytes through flat CDR layouts (graph/cdr.py), the same bytes
+the rmw serializer writes, without Python message objects. The wing pair's total goes out as geometry_msgs/WrenchStamped on ``aero_wrench``
 (base_link, REP 103; the dynamics node steps with it), and the full breakdown (total, per wing,
 translational / rotational / added-mass parts, paper axes) on ``aero_loads`` (relative names: in the node's namespace).
 """
@@ -16,12 +18,15 @@ from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from insect_msgs.msg import AeroLoads, BodyState, LoadComponents, WingKinematics, WingLoads
+from insect_msgs.msg import AeroLoads, BodyState, WingKinematics
 
-from insect_aero.blade_element import BodyMotion, Loads, WingLoadBreakdown, wing_geometry, wing_loads
+from insect_aero.blade_element import (WingLoadBreakdown, breakdown_from_array, pair_longitudinal_loads_one,
+                                       right_wing_load_array, wing_geometry)
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
-from insect_sim.graph.convert import angles_from_msg, fill_wrench_ros, wing_angle_key
+from insect_sim.graph.cdr import FlatLayout
+from insect_sim.graph.contract import WING_STATE_FIELDS
+from insect_sim.graph.convert import angles_from_values, wrench_values_ros
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.dynamics.stepper import kinematics_time_s
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
@@ -33,20 +38,46 @@ from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_
 GEOMETRY_CACHE_SIZE = 8192
 
 
-def _fill_components(out: LoadComponents, loads: Loads) -> None:
-    f, m = loads.force_n[0].tolist(), loads.moment_nm[0].tolist()
-    out.force_n.x, out.force_n.y, out.force_n.z = f
-    out.moment_nm.x, out.moment_nm.y, out.moment_nm.z = m
+#: the parts of a breakdown in the order of insect_msgs/WingLoads
+_PARTS = ("total", "translational", "rotational", "added_mass")
 
 
-def fill_wing_loads(out: WingLoads, b: WingLoadBreakdown) -> WingLoads:
-    """Write a breakdown into an existing WingLoads message (no message objects are created:
-    building nested rclpy messages costs more than the aerodynamics)."""
-    _fill_components(out.total, b.total)
-    _fill_components(out.translational, b.translational)
-    _fill_components(out.rotational, b.rotational)
-    _fill_components(out.added_mass, b.added_mass)
+def wing_loads_values(b: WingLoadBreakdown) -> list[float]:
+    """The values of an insect_msgs/WingLoads (sample 0 of ``b``) in message order: per part
+    force x, y, z then moment x, y, z."""
+    out: list[float] = []
+    for part in _PARTS:
+        loads = getattr(b, part)
+        out += loads.force_n[0].tolist()
+        out += loads.moment_nm[0].tolist()
     return out
+
+
+def pair_total(loads: np.ndarray) -> tuple[list[float], list[float]]:
+    """The wing pair's total force and moment (paper axes) from the right wing's load array
+    (1, 21): the longitudinal loads (:func:`pair_longitudinal_loads_one`, bit-identical to
+    ``both_wings().total``) with the lateral ones zero (the mirror image cancels them exactly)."""
+    fx, fz, my = pair_longitudinal_loads_one(loads)
+    return [fx, 0.0, fz], [0.0, my, 0.0]
+
+
+def wrench_values(force_n, moment_nm) -> list[float]:
+    """The Wrench values (force x, y, z, torque x, y, z) in REP 103 base_link of a paper-axes
+    force and moment (y and z flip sign)."""
+    return wrench_values_ros(force_n, moment_nm)
+
+
+def breakdown_values(loads: np.ndarray, scales, total=None) -> list[float]:
+    """The AeroLoads values after the step index, from the right wing's load array (1, 21):
+    total, right and left wing loads (paper axes), then the non-dimensional longitudinal loads;
+    ``total`` (force, moment), if given, replaces the pair's total (the paper_derivatives model)."""
+    right = breakdown_from_array(loads)
+    pair = right.both_wings()
+    values = wing_loads_values(pair)
+    f, m = (pair.total.force_n[0].tolist(), pair.total.moment_nm[0].tolist()) if total is None else total
+    values[0:6] = [float(v) for v in (*f, *m)]
+    return [*values, *wing_loads_values(right), *wing_loads_values(right.mirrored()),
+            float(f[0]) / scales.force_n, float(f[2]) / scales.force_n, float(m[1]) / scales.moment_nm]
 
 
 class AeroNode(Node):
@@ -65,37 +96,47 @@ class AeroNode(Node):
         self._system = self._setup.system
         self._model = self._system.model
         self._scales = self._setup.scales
-        self._pending_kin: dict[int, WingKinematics] = {}
+        # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
+        self._kin_layout, self._state_layout = FlatLayout(WingKinematics), FlatLayout(BodyState)
+        self._loads_layout, self._wrench_layout = FlatLayout(AeroLoads), FlatLayout(WrenchStamped)
+        kin, state = self._kin_layout.index, self._state_layout.index
+        self._kin_step = kin("step_index")
+        self._kin_right = [kin(f"right.{field}") for field, _attr in WING_STATE_FIELDS]
+        self._state_fields = [state(p) for p in ("header.stamp.sec", "header.stamp.nanosec", "step_index",
+                                                 "u_m_s", "w_m_s", "q_rad_s")]
+        self._pending_kin: dict[int, tuple[float, ...]] = {}
         self._geometry_cache: dict[tuple, object] = {}
-        self._pending_state: dict[int, BodyState] = {}
+        self._pending_state: dict[int, list] = {}
         self._pub = self.create_publisher(AeroLoads, TOPIC_LOADS, LOCKSTEP_QOS)
-        self._out = AeroLoads()
-        self._out.header.frame_id = "body"
         # the total of the wing pair in ROS conventions: what the dynamics node steps with (a
         # small message; deserialising the full breakdown cost the dynamics node ~0.35 ms a step)
         self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
-        self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = frame_prefix + FRAME_BASE
+        self._wrench_frame = frame_prefix + FRAME_BASE
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])
-        self._subs = (LateSubscription(self, WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS),
-                      LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS))
+        self._subs = (LateSubscription(self, WingKinematics, TOPIC_KINEMATICS, self._on_kinematics, LOCKSTEP_QOS,
+                                       raw=True),
+                      LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS, raw=True))
         self._ready = False
         self.get_logger().info(f"aero node for {self._insect.name}: {len(self._model.strips.radius_m)} strips; "
                                f"aero {self._setup.aero}, inflow {self._setup.inflow.label}")
 
-    def _on_kinematics(self, msg: WingKinematics) -> None:
-        self._pending_kin[msg.step_index] = msg
-        self._try(msg.step_index)
+    def _on_kinematics(self, data: bytes) -> None:
+        values = self._kin_layout.decode(data)
+        step = values[self._kin_step]
+        self._pending_kin[step] = tuple(values[i] for i in self._kin_right)
+        self._try(step)
 
-    def _on_state(self, msg: BodyState) -> None:
-        self._pending_state[msg.step_index] = msg
-        self._try(msg.step_index)
+    def _on_state(self, data: bytes) -> None:
+        values = self._state_layout.decode(data)
+        sec, nanosec, step, u, w, q = (values[i] for i in self._state_fields)
+        self._pending_state[step] = [sec, nanosec, step, u, w, q]
+        self._try(step)
 
     def _try(self, step: int) -> None:
-        kin = self._pending_kin.get(step)
+        right = self._pending_kin.get(step)
         state = self._pending_state.get(step)
-        if kin is None or state is None:
+        if right is None or state is None:
             return
         del self._pending_kin[step], self._pending_state[step]
         if not self._ready:
@@ -105,71 +146,63 @@ class AeroNode(Node):
             for why in wait_for_named_subscribers(self, [self._pub_wrench, self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
             self._ready = True
-        loads = self.compute(kin, state)
+        sec, nanosec, _step, u, w, q = state
+        loads, f, m, paper = self.model_loads(right, step, u, w, q)
         # the wrench first: it is what the dynamics node waits for
-        self._pub_wrench.publish(self._wrench)
-        self._pub.publish(loads)
+        self._pub_wrench.publish(self._wrench_layout.encode([sec, nanosec, self._wrench_frame,
+                                                             *wrench_values(f, m)]))
+        if self._pub.get_subscription_count():        # the breakdown only for a listener
+            self._pub.publish(self._loads_layout.encode([
+                sec, nanosec, "body", step, *breakdown_values(loads, self._scales, (f, m) if paper else None)]))
 
-    def _geometry(self, wing):
+    def model_loads(self, right: tuple[float, ...], step: int, u: float, w: float, q: float):
+        """The loads of step ``step`` for the wing angles ``right`` (WingAngles order) and the
+        body state u, w (m/s), q (rad/s) under the node's load model: (the right wing's
+        blade-element load array (1, 21), the pair's total force and moment (paper axes), whether
+        the total is the paper_derivatives model's rather than the array's)."""
+        be_u, be_w, be_q, reference = self._blade_element_motion(step, u, w, q)
+        loads = self.compute(right, be_u, be_w, be_q)
+        f, m = pair_total(loads)
+        if reference is not None:
+            f, m = self._paper_total(f, m, reference, u, w, q)
+        return loads, f, m, reference is not None
+
+    def _geometry(self, right: tuple[float, ...]):
         """Stage (a) of the loads (body-motion independent) for these wing angles, cached by
         their exact values: the kinematics node sends the same floats for a phase every wingbeat
         (the result is the one :func:`right_wing_loads` computes, bit for bit)."""
-        key = wing_angle_key(wing)
-        geometry = self._geometry_cache.get(key)
+        geometry = self._geometry_cache.get(right)
         if geometry is None:
-            geometry = wing_geometry(self._model, angles_from_msg(wing))
+            geometry = wing_geometry(self._model, angles_from_values(right))
             if len(self._geometry_cache) < GEOMETRY_CACHE_SIZE:
-                self._geometry_cache[key] = geometry
+                self._geometry_cache[right] = geometry
         return geometry
 
-    def compute(self, kin: WingKinematics, state: BodyState) -> AeroLoads:
-        u, w, q, reference = self._blade_element_motion(state)
-        body = BodyMotion(np.array([u]), np.array([w]), np.array([q]))
-        right = wing_loads(self._model, self._geometry(kin.right), body)
-        pair = right.both_wings()
-        out = self._out             # reused: publish() serialises it at once
-        out.header.stamp = state.header.stamp
-        out.step_index = state.step_index
-        fill_wing_loads(out.total, pair)
-        fill_wing_loads(out.right, right)
-        fill_wing_loads(out.left, right.mirrored())
-        f, m = pair.total.force_n[0], pair.total.moment_nm[0]
-        if reference is not None:
-            f, m = self._paper_total(f, m, reference, state)
-            _fill_components(out.total.total, Loads(f[None, :], m[None, :]))
-        wrench = self._wrench
-        wrench.header.stamp = state.header.stamp
-        fill_wrench_ros(wrench.wrench, f, m)
-        out.force_x_nd = float(f[0]) / self._scales.force_n
-        out.force_z_nd = float(f[2]) / self._scales.force_n
-        out.moment_y_nd = float(m[1]) / self._scales.moment_nm
-        return out
+    def compute(self, right: tuple[float, ...], u: float, w: float, q: float) -> np.ndarray:
+        """The right wing's load array (1, 21) (:func:`right_wing_load_array`) for the wing
+        angles ``right`` (WingAngles order) and the body motion u, w (m/s), q (rad/s)."""
+        motion = np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]])
+        return right_wing_load_array(self._model, self._geometry(right), motion)
 
-
-    def _blade_element_motion(self, state: BodyState):
+    def _blade_element_motion(self, step: int, u: float, w: float, q: float):
         """(u, w, q) of the blade-element loads and the paper model's reference state x_o(t)
         (None for blade_element), as the in-process stepper takes them
         (``insect_sim.dynamics.stepper``): the state the strips see with the uniform inflow
         (``InflowShift.shifted``), x_o at the step's kinematics time with paper_derivatives."""
-        u, w, q = state.u_m_s, state.w_m_s, state.q_rad_s
         system = self._system
         if system.deviation_loads is not None:
-            reference = system.deviation_loads.reference(
-                kinematics_time_s(system, state.step_index, self._setup.load_mode))
+            reference = system.deviation_loads.reference(kinematics_time_s(system, step, self._setup.load_mode))
             return (*reference, reference)
         if system.inflow_shift is not None:
             u, w = system.inflow_shift.shifted(u, w, q)
         return u, w, q, None
 
-    def _paper_total(self, f, m, reference, state: BodyState):
+    def _paper_total(self, f, m, reference, u: float, w: float, q: float):
         """The pair's force and moment of paper_derivatives: the blade-element loads on the
         reference orbit plus the paper's derivatives times the deviation (``DeviationLoads.loads``);
         the per-wing and per-part fields stay the blade-element loads on the reference orbit."""
-        fx, fz, my = self._system.deviation_loads.loads((f[0], f[2], m[1]), reference, state.u_m_s,
-                                                        state.w_m_s, state.q_rad_s)
-        f, m = f.copy(), m.copy()
-        f[0], f[2], m[1] = fx, fz, my
-        return f, m
+        fx, fz, my = self._system.deviation_loads.loads((f[0], f[2], m[1]), reference, u, w, q)
+        return [fx, f[1], fz], [m[0], my, m[2]]
 
 
 def main(args=None) -> int:
