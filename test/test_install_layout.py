@@ -85,7 +85,7 @@ def test_libraries_have_no_executables_and_no_ros_dependency(package):
 
 
 def test_every_node_executable_is_in_insect_sim():
-    assert {'kinematics_node', 'aero_node', 'dynamics_node', 'estimator_node', 'recorder',
+    assert {'kinematics_node', 'flight_controller', 'aero_node', 'dynamics_node', 'estimator_node', 'recorder',
             'player', 'insect-hover'} == set(declared_console_scripts('insect_sim'))
 
 

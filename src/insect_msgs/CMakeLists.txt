@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DisturbanceEvent.msg"
   "msg/Eigenmode.msg"
   "msg/StabilityReport.msg"
+  "msg/FlightControl.msg"
   "srv/InjectDisturbance.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )

@@ -35,6 +35,7 @@ setup(
         'console_scripts': [
             'insect-hover = insect_sim.cli.main:main',
             'kinematics_node = insect_sim.nodes.kinematics_node:main',
+            'flight_controller = insect_sim.nodes.flight_controller_node:main',
             'aero_node = insect_sim.nodes.aero_node:main',
             'estimator_node = insect_sim.nodes.estimator_node:main',
             'dynamics_node = insect_sim.nodes.dynamics_node:main',

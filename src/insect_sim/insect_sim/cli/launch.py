@@ -5,6 +5,8 @@ disturbance in u, w, q and theta in turn (each segment back on the orbit), while
 identifies A and publishes the eigenmodes. The run ends when the dynamics node has done
 ``--wingbeats``; SIGINT/SIGTERM stop every node cleanly; a node that dies is reported and the
 others are stopped. ``--single-process`` runs all nodes in this process on one executor.
+``--controller paper|lqr`` adds the flight controller (docs/control.md §6; default off: the
+open-loop graph, unchanged).
 Exit codes: 0 run complete; 1 a node died; 3 the run stalled (no step for ``--stall-timeout``
 seconds); 5 the run diverged; 130/143 stopped by SIGINT/SIGTERM.
 """
@@ -45,13 +47,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     parser.add_argument("--timeout", type=positive_float, default=None, help="give up after this many seconds")
+    parser.add_argument("--controller", choices=("off", "paper", "lqr"), default="off",
+                        help="flight controller: the sampled design of `insect-hover control` (default off)")
+    parser.add_argument("--controller-delay", type=int_range(1, 8), default=1, metavar="WINGBEATS",
+                        help="the controller's sensory delay in wingbeats, 1-8 (default 1)")
+    parser.add_argument("--input-weight-scale", type=positive_float, default=None, metavar="S",
+                        help="factor on the controller's input weight (default: the node's, 100)")
+    parser.add_argument("--input-limit-deg", type=positive_float, default=None, metavar="DEG",
+                        help="limit of each control input, (0, 20] deg (default: the node's, 10)")
     parser.add_argument("--stall-timeout", type=positive_float, default=30.0, metavar="SECONDS",
                         help="report a run in which no step comes for this long and stop it (exit 3; "
                              "default %(default)s)")
 
 
-def _check(args) -> None:
-    """Every check of the options, before any process starts; raises a domain error."""
+def _check(args) -> dict:
+    """Every check of the options, before any process starts; raises a domain error. Returns
+    the flight controller's parameters (:func:`controller_options`)."""
     from insect_aero.insects import load_insect
     from insect_stability.trim import TrimError, solve_trim
     trim = solve_trim(load_insect(args.insect))
@@ -59,10 +70,44 @@ def _check(args) -> None:
         raise TrimError(f"{args.insect}: {trim.message}")
     if not 0 < args.amplitude <= 0.05:
         raise UsageError(f"--amplitude: must be in (0, 0.05] (the linear range), got {args.amplitude:g}")
+    options = controller_options(args)
     if args.record:
         if args.single_process:
             raise UsageError("--record: needs separate processes (drop --single-process)")
         check_output_file(args.record, "--record", force=args.overwrite)
+    return options
+
+
+def controller_options(args) -> dict:
+    """The flight controller's node parameters from the options (empty with --controller off);
+    the design is made here once, so a setting it cannot use is refused before any process starts."""
+    if args.controller == "off":
+        for option, value in (("--controller-delay", args.controller_delay != 1),
+                              ("--input-weight-scale", args.input_weight_scale is not None),
+                              ("--input-limit-deg", args.input_limit_deg is not None)):
+            if value:
+                raise UsageError(f"{option}: needs --controller paper or lqr")
+        return {}
+    import math
+
+    from insect_stability.analysis import analyse_insect
+    from insect_stability.control_law import ControlLawError, check_input_limit, make_law
+    options = {"delay_wingbeats": args.controller_delay}
+    if args.input_weight_scale is not None:
+        options["input_weight_scale"] = args.input_weight_scale
+    if args.input_limit_deg is not None:
+        try:
+            check_input_limit(math.radians(args.input_limit_deg))
+        except ControlLawError as exc:
+            raise UsageError(f"--input-limit-deg: {exc}") from None
+        options["input_limit_deg"] = args.input_limit_deg
+    kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
+    try:
+        make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,
+                 **kwargs)
+    except ControlLawError as exc:
+        raise UsageError(f"--controller {args.controller}: {exc}") from None
+    return options
 
 
 def plan(args):
@@ -133,7 +178,7 @@ class Progress:
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
     out = {"insect": args.insect, "exit_code": code, "message": result_message, "record": args.record,
-           "diverged": code == 5}
+           "diverged": code == 5, "controller": args.controller}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
         out["identified"] = {"converged": bool(rep.converged), "fit_quality": rep.fit_quality,
@@ -143,7 +188,7 @@ def _summary(progress: Progress | None, result_message: str, code: int, args) ->
     return out
 
 
-def run_single_process(args, script, max_steps) -> int:
+def run_single_process(args, script, max_steps, options: dict) -> int:
     from rclpy.parameter import Parameter
 
     from insect_sim.nodes.aero_node import AeroNode
@@ -151,16 +196,24 @@ def run_single_process(args, script, max_steps) -> int:
     from insect_sim.nodes.estimator_node import EstimatorNode
 
     from insect_sim.nodes.dynamics_node import DynamicsNode
+    from insect_sim.nodes.flight_controller_node import FlightControllerNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
 
     sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat)]
+    controlled = args.controller != "off"
+    control = [Parameter(k, value=v) for k, v in options.items()]
 
     def make():
-        nodes = [KinematicsNode(parameter_overrides=sim), AeroNode(parameter_overrides=sim[:1])]
+        nodes = []
+        if controlled:
+            nodes.append(FlightControllerNode(parameter_overrides=[*sim, Parameter("design", value=args.controller),
+                                                                   *control]))
+        nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("controlled", value=controlled)]),
+                  AeroNode(parameter_overrides=sim[:1])]
         if not args.no_estimator:
             nodes.append(EstimatorNode(parameter_overrides=sim))
         dyn = [*sim, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
-               Parameter("min_state_subscribers", value=1 + int(not args.no_estimator)),
+               Parameter("min_state_subscribers", value=1 + int(not args.no_estimator) + int(controlled)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]
         nodes.append(DynamicsNode(parameter_overrides=dyn))
         return nodes
@@ -172,16 +225,17 @@ def run_single_process(args, script, max_steps) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    _check(args)
+    options = _check(args)
     script, max_steps = plan(args)
     if args.single_process:
-        return run_single_process(args, script, max_steps)
+        return run_single_process(args, script, max_steps, options)
     from insect_aero.insects import load_insect
     insect = load_insect(args.insect)
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
                         overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME)
+                        clock_monitor=MONITOR_NODE_NAME, controller=args.controller,
+                        controller_options=options)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True))

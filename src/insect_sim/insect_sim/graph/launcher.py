@@ -354,8 +354,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
-                reset_on_divergence: bool = False, clock_monitor: str | None = None) -> list[NodeSpec]:
-    """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder).
+                reset_on_divergence: bool = False, clock_monitor: str | None = None,
+                controller: str = "off", controller_options: dict | None = None) -> list[NodeSpec]:
+    """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder), and
+    with ``controller`` "paper" or "lqr" the flight controller (its other parameters in
+    ``controller_options``, e.g. {"delay_wingbeats": 2}).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
     dynamics node waits for before step 0, e.g. a test or a user's monitor."""
@@ -366,10 +369,18 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
         specs.append(NodeSpec("recorder", (sys.executable, "-m", "insect_sim.nodes.recorder_node", record,
                                            *(("--overwrite",) if overwrite else ()),
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_WRENCH
+    from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
+    controlled = controller != "off"
+    if controlled:
+        specs.append(NodeSpec("flight_controller", node_command(
+            "insect_sim.nodes.flight_controller_node",
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "design": controller,
+             **(controller_options or {}),
+             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", *recorder]]})))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
+                                             **({"controlled": True} if controlled else {}),
                                              "required_subscribers": [
             f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]})))
     specs.append(NodeSpec("aero", node_command(
@@ -380,10 +391,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
             "insect_sim.nodes.estimator_node",
             {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method})))
     dyn = {**sim, "max_steps": max_steps,
-           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
+           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers + int(controlled),
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
-           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor),
+           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor)
+           + ([f"{TOPIC_STATE}=flight_controller"] if controlled else []),
            "reset_on_divergence": reset_on_divergence}
     if step_timeout_s is not None:          # else the node's default
         dyn["step_timeout_s"] = step_timeout_s

@@ -7,6 +7,11 @@ k + lead (the first ``/clock``, from the dynamics node once the whole graph is m
 steps 0 .. lead). Content is a pure function of the step index
 (:func:`insect_aero.kinematics.wing_angles` at :func:`insect_sim.dynamics.stepper.kinematics_time_s`), so
 the pipelining changes timing, never values.
+
+With ``controlled`` (the flight controller on) the angles are those of
+:func:`insect_sim.dynamics.closed_loop.controlled_wingbeat_angles`, a wingbeat at a time, under
+the controls received on ``/insect/flight_control``; a step is published only once the controls
+of its wingbeat and the next one are in, so the values do not depend on timing either.
 """
 
 from __future__ import annotations
@@ -20,11 +25,13 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_KINEMATICS
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_CONTROL, TOPIC_KINEMATICS
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
-from insect_msgs.msg import WingKinematics
+from insect_msgs.msg import FlightControl, WingKinematics
 
+from insect_aero.kinematics import ControlInputs
+from insect_sim.dynamics.closed_loop import controlled_wingbeat_angles
 from insect_sim.dynamics.stepper import kinematics_time_s, load_sample_time
 from insect_sim.graph.convert import fill_wing_state, stamp_from_seconds
 from insect_sim.graph.sim_setup import declare_simulation_parameters
@@ -50,16 +57,27 @@ class KinematicsNode(Node):
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
         self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
+        self._controlled = self.declare_parameter("controlled", False, ParameterDescriptor(
+            description=f"apply the flight controller's inputs from {TOPIC_CONTROL} (false: the trim "
+                        "kinematics)", read_only=True)).value
         self._next_step = 0
+        self._last_wanted = -1
         self._batch: dict[int, WingKinematics] = {}
+        self._controls: dict[int, ControlInputs] = {}
+        if self._controlled:
+            self.create_subscription(FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS)
         self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
             last_step = min(last_step, self._max_steps)
-        while self._next_step <= last_step:
+        self._last_wanted = max(self._last_wanted, last_step)
+        while self._next_step <= self._last_wanted:
             if self._next_step not in self._batch:
-                self._prepare_batch(self._next_step)
+                if not self._controlled:
+                    self._prepare_batch(self._next_step)
+                elif not self._prepare_controlled(self._next_step // self.setup.system.steps_per_wingbeat):
+                    return      # waiting for a control: _on_control goes on
             self._pub.publish(self._batch.pop(self._next_step))
             self._next_step += 1
 
@@ -83,6 +101,34 @@ class KinematicsNode(Node):
             fill_wing_state(msg.right, angles[i])
             fill_wing_state(msg.left, angles[i])
             self._batch[k] = msg
+
+    def _prepare_controlled(self, wingbeat: int) -> bool:
+        """The messages of the steps of ``wingbeat`` under control, if its controls are in."""
+        try:
+            angles = controlled_wingbeat_angles(self.setup.system, wingbeat, self.setup.load_mode, self._controls)
+        except KeyError:
+            return False
+        s = self.setup
+        n, dt = s.system.steps_per_wingbeat, s.system.dt_s
+        for i in range(n):
+            k = wingbeat * n + i
+            t_sample = load_sample_time(k * dt, dt, s.load_mode)
+            msg = WingKinematics(step_index=k, wingbeat_index=wingbeat,
+                                 phase=float(wingbeat_phase(s.system.kinematics, np.array([t_sample]))[0]),
+                                 time_s=t_sample)
+            msg.header.stamp = stamp_from_seconds(k * dt)
+            msg.header.frame_id = "body"
+            fill_wing_state(msg.right, angles, i)
+            fill_wing_state(msg.left, angles, i)
+            self._batch[k] = msg
+        self._controls.pop(wingbeat - 2, None)
+        return True
+
+    def _on_control(self, msg: FlightControl) -> None:
+        self._controls[msg.wingbeat_index] = ControlInputs(msg.stroke_amplitude_rad, msg.mean_stroke_rad,
+                                                           msg.alpha_equal_rad, msg.alpha_differential_rad)
+        if self._last_wanted >= 0:
+            self._publish_until(self._last_wanted)
 
     def _on_clock(self, msg: Clock) -> None:
         if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):

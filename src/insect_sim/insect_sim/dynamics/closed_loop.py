@@ -1,0 +1,124 @@
+"""The closed loop in the wingbeat-resolved simulation: the wing angles of a step under the
+controls of the flight controller, and the in-process run of the node graph with the
+controller on (kinematics -> aero -> dynamics, plus the flight controller once per wingbeat).
+
+One implementation: the kinematics node calls :func:`controlled_wingbeat_angles`, the
+flight-controller node calls
+:func:`insect_stability.control_law.control_update` on the body state of each wingbeat's first
+step, and :func:`run_closed_loop` calls the same functions in the order the graph runs them, so
+the bus run equals it (tested to 1e-12).
+
+The angles under control are computed a wingbeat at a time (one call, the same in the node and
+in-process): the sample times reduced to one wingbeat (as the open loop,
+:func:`insect_sim.dynamics.stepper.kinematics_time_s`) plus one period, with the controls of the
+previous, this and the next wingbeat as wingbeats 0, 1, 2 of
+:func:`insect_aero.kinematics.controlled_wing_angles`. The controller-off graph does not come
+here at all (its kinematics are those of the open loop, bit for bit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import numpy as np
+
+from insect_aero.kinematics import ZERO_CONTROL, ControlInputs, WingAngles, controlled_wing_angles, wing_angles
+from insect_stability.control_law import ControlLaw, ControlOutput, control_update, initial_memory, startup_outputs
+
+from .body_wing import BodyWingSystem
+from .disturbance_requests import DisturbanceRequest, apply_request
+from .orbit import PeriodicOrbit
+from .stepper import advance, aero_sample, kinematics_time_s
+from .trajectory import StatusMonitor
+
+
+def wingbeat_sample_times(system: BodyWingSystem, strategy: str) -> np.ndarray:
+    """The sample times of one wingbeat's steps, reduced to the first wingbeat
+    (:func:`kinematics_time_s`) plus one period: wingbeat 1 of a three-wingbeat window."""
+    return system.kinematics.period_s + np.array([kinematics_time_s(system, i, strategy)
+                                                  for i in range(system.steps_per_wingbeat)])
+
+
+def controlled_wingbeat_angles(system: BodyWingSystem, wingbeat: int, strategy: str,
+                               controls: Mapping[int, ControlInputs]) -> WingAngles:
+    """Wing angles of the steps of ``wingbeat`` (N samples) with ``controls[k]`` the control of
+    wingbeat k (k < 0: the trim): the previous, this and the next wingbeat's controls as
+    wingbeats 0, 1, 2 of :func:`controlled_wing_angles` at :func:`wingbeat_sample_times`.
+    Raises KeyError if the control of this or the next wingbeat is missing (the blend that
+    closes a wingbeat already moves toward the next one's control)."""
+    prev = controls[wingbeat - 1] if wingbeat > 0 else ZERO_CONTROL
+    return controlled_wing_angles(system.kinematics, (prev, controls[wingbeat], controls[wingbeat + 1]),
+                                  wingbeat_sample_times(system, strategy))
+
+
+@dataclass(frozen=True)
+class ClosedLoopRun:
+    """The in-process run: states (K+1, 6) SI and deviations (K+1, 4) from the orbit at every
+    step, the controller's outputs (one per wingbeat, by the wingbeat they apply to), and how
+    the run ended."""
+
+    states: np.ndarray
+    deviation_nd: np.ndarray
+    outputs: tuple[ControlOutput, ...]
+    diverged_at_step: int | None
+
+    def stroboscopic(self, steps_per_wingbeat: int) -> np.ndarray:
+        """Deviations at the start of every wingbeat (W, 4)."""
+        return self.deviation_nd[::steps_per_wingbeat]
+
+    def controls(self) -> np.ndarray:
+        """(W, 4) the inputs applied to wingbeat 0, 1, ... (rad)."""
+        return np.array([o.control.as_array() for o in sorted(self.outputs, key=lambda o: o.wingbeat_index)])
+
+
+def run_closed_loop(system: BodyWingSystem, orbit: PeriodicOrbit, law: ControlLaw | None, steps: int,
+                    strategy: str, due: Mapping[int, list[DisturbanceRequest]] | None = None,
+                    on_output: Callable[[ControlOutput], None] | None = None) -> ClosedLoopRun:
+    """The node graph's run in-process from the orbit's phase-0 state: at step k the due
+    disturbances, the deviation check (StatusMonitor, as the dynamics node), at a wingbeat's
+    first step the law's update, the kinematics under the controls, the loads, RK4. ``law``
+    None: the open loop (the kinematics of the trim, as the graph without the controller)."""
+    n = system.steps_per_wingbeat
+    dt = system.dt_s
+    due = due or {}
+    monitor = StatusMonitor(system.scales, 1, orbit.samples_nd[:-1])
+    active = np.array([True])
+    y = np.array(orbit.samples[0], dtype=float)
+    controls: dict[int, ControlInputs] = {}
+    outputs: list[ControlOutput] = []
+    memory = None if law is None else initial_memory(law)
+    states, devs = [], []
+    diverged = None
+
+    def emit(out: ControlOutput) -> None:
+        controls[out.wingbeat_index] = out.control
+        outputs.append(out)
+        if on_output is not None:
+            on_output(out)
+
+    if law is not None:
+        for out in startup_outputs(law):
+            emit(out)
+    for k in range(steps + 1):
+        for req in due.get(k, ()):
+            y = apply_request(system, y, k * dt, req, orbit.samples[k % n])
+        dev, bad = monitor.check(k, y[None, :], active)
+        states.append(y.copy())
+        devs.append(dev[0])
+        if bad[0]:
+            diverged = k
+            break
+        if k == steps:
+            break
+        if law is not None and k % n == 0:
+            memory, out = control_update(law, memory, k // n, dev[0])
+            emit(out)
+        if law is None:
+            angles = wing_angles(system.kinematics, kinematics_time_s(system, k, strategy))
+        else:
+            if k % n == 0:
+                beat = controlled_wingbeat_angles(system, k // n, strategy, controls)
+            angles = beat.at(k % n)
+        y = advance(system, y, aero_sample(system, angles, y, breakdown=False), k * dt, dt)
+    return ClosedLoopRun(np.array(states), np.array(devs), tuple(outputs), diverged)

@@ -1,0 +1,111 @@
+"""Flight-controller node: the body state once per wingbeat -> the control inputs of a later
+wingbeat on ``/insect/flight_control`` (insect_msgs/FlightControl; docs/control.md §6).
+
+A thin adapter over :mod:`insect_stability.control_law`: the law is the sampled, delayed design
+of ``insect-hover control`` (``design``, ``delay_wingbeats``, ``input_weight_scale``) built from
+the insect's derivatives at start-up, with the input limit ``input_limit_deg``. On the body state
+of the first step of wingbeat j (phase 0) it publishes the control of wingbeat j + D; on the
+first one also the zero controls of wingbeats 0 .. D-1. The kinematics node (parameter
+``controlled``) waits for the controls it needs, so the lock-step stays deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
+
+from insect_msgs.msg import BodyState, FlightControl
+from insect_stability.analysis import analyse_insect
+from insect_stability.control_design import DESIGNS
+from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
+                                          MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
+                                          check_input_limit, control_update, initial_memory, make_law, startup_outputs)
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STATE
+from insect_sim.graph.convert import stamp_from_seconds
+from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.process import parameter_value, run_nodes
+from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
+
+
+class FlightControllerNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("flight_controller", **kwargs)
+        insect = declare_insect(self)
+        self._spw = declare_steps_per_wingbeat(self)
+        design = self.declare_parameter("design", "paper", ParameterDescriptor(
+            description=f"the sampled design: one of {', '.join(DESIGNS)} (paper: dphibar and dPhi; "
+                        "lqr: all four inputs)", read_only=True)).value
+        delay = self.declare_parameter("delay_wingbeats", 1, ParameterDescriptor(
+            description="sensory delay (wingbeats): the control of wingbeat j + D from the state at the "
+                        "start of wingbeat j", read_only=True,
+            integer_range=[IntegerRange(from_value=MIN_DELAY_WINGBEATS, to_value=MAX_DELAY_WINGBEATS,
+                                        step=1)])).value
+        scale = self.declare_parameter("input_weight_scale", DEFAULT_INPUT_WEIGHT_SCALE, ParameterDescriptor(
+            description="factor on the input weight R of the discrete LQR (Bryson weights; docs/control.md)",
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e6, step=0.0)])).value
+        limit_deg = self.declare_parameter("input_limit_deg", math.degrees(DEFAULT_INPUT_LIMIT_RAD),
+                                           ParameterDescriptor(
+            description="each input is clipped to |u| <= this (deg); saturation is counted in the message",
+            read_only=True, floating_point_range=[FloatingPointRange(
+                from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
+        self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
+        with parameter_value("design", ControlLawError):
+            if design not in DESIGNS:
+                raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
+        with parameter_value("input_limit_deg", ControlLawError):
+            check_input_limit(math.radians(limit_deg))
+        with parameter_value("insect"):
+            analysis = analyse_insect(insect, with_paper_check=False)
+        with parameter_value("design", ControlLawError):
+            self._law = make_law(analysis, design, delay, scale, math.radians(limit_deg))
+        self._memory = initial_memory(self._law)
+        self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
+        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self._started = False
+        z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
+        self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "
+                               f"wingbeat(s), limit {limit_deg:g} deg; designed closed loop (U/c): {z}")
+
+    def _publish(self, out: ControlOutput, stamp_s: float) -> None:
+        c = out.control
+        msg = FlightControl(wingbeat_index=out.wingbeat_index, measured=out.measured_wingbeat_index >= 0,
+                            measured_wingbeat_index=max(out.measured_wingbeat_index, 0),
+                            stroke_amplitude_rad=c.stroke_amplitude_rad, mean_stroke_rad=c.mean_stroke_rad,
+                            alpha_equal_rad=c.alpha_equal_rad, alpha_differential_rad=c.alpha_differential_rad,
+                            unsaturated_rad=[float(v) for v in out.unsaturated_rad], saturated=list(out.saturated),
+                            input_limit_rad=self._law.limit_rad, saturated_wingbeats=out.saturated_wingbeats,
+                            design=self._law.design)
+        msg.header.stamp = stamp_from_seconds(stamp_s)
+        msg.header.frame_id = "body"
+        self._pub.publish(msg)
+
+    def _on_state(self, msg: BodyState) -> None:
+        if msg.step_index % self._spw:
+            return
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if not self._started:
+            for why in wait_for_named_subscribers(self, {TOPIC_CONTROL: self._pub}, self._required, 30.0):
+                self.get_logger().error(f"not matched: {why}")
+            for out in startup_outputs(self._law):
+                self._publish(out, t)
+            self._started = True
+        wingbeat = msg.step_index // self._spw
+        self._memory, out = control_update(self._law, self._memory, wingbeat,
+                                           (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+        if any(out.saturated):
+            self.get_logger().warning(
+                f"wingbeat {out.wingbeat_index}: input limit {math.degrees(self._law.limit_rad):g} deg reached "
+                f"({out.saturated_wingbeats} wingbeat(s) so far)", throttle_duration_sec=5.0)
+        self._publish(out, t)
+
+
+def main(args=None) -> int:
+    return run_nodes(lambda: [FlightControllerNode()], args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

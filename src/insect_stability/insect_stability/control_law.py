@@ -1,0 +1,144 @@
+"""The flight controller's law as it runs once per wingbeat (docs/control.md §6): the sampled,
+delayed design of :mod:`insect_stability.control_design` (discrete LQR on the once-per-wingbeat
+map, the measurement ``delay`` wingbeats old, the inputs sent since in the model), with input
+limits. Pure: :func:`control_update` maps (law, memory, measured state) to (memory, output); the
+flight-controller node and the in-process closed-loop run both call it.
+
+Timing: the measurement x_j is the deviation from the periodic orbit at the start of wingbeat j
+(phase 0, the stroboscopic sample of the design model); from it the law computes the control of
+wingbeat j + D, u_{j+D} = -K_x x_j - sum_i K_i u_{j+i} (i = 0..D-1; control.SampledController).
+The controls of wingbeats 0..D-1 are zero (nothing has been measured yet). D >= 1: the control of
+wingbeat k is blended in over the pronation centred on its start (phase -f/2 .. f/2,
+insect_aero.kinematics.controlled_wing_angles), i.e. before x_k exists.
+
+Saturation: each input is clipped to |u| <= ``limit_rad``; the memory holds the clipped (sent)
+inputs, which is what the plant received.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from insect_aero.kinematics import CONTROL_NAMES, ControlInputs
+
+from .analysis import HoverAnalysis
+from .control import SampledController
+from .control_design import DESIGNS, INPUT_MAX_RAD, PAPER_PAIRS, sampled_design
+
+#: the design delays the node accepts (wingbeats): >= 1 (see the module docstring)
+MIN_DELAY_WINGBEATS = 1
+MAX_DELAY_WINGBEATS = 8
+#: the largest input limit accepted: keeps Phi + dPhi > 0 and alpha within (0, 90 deg) for the
+#: built-in insects (trim stroke amplitudes 55-60 deg, angles of attack 20-45 deg)
+MAX_INPUT_LIMIT_RAD = math.radians(20.0)
+DEFAULT_INPUT_LIMIT_RAD = INPUT_MAX_RAD
+#: the input weight scale of the node (docs/control.md §5: s = 100 tolerates delay errors)
+DEFAULT_INPUT_WEIGHT_SCALE = 100.0
+
+
+class ControlLawError(ValueError):
+    """A control law cannot be made from these settings (the message names the setting)."""
+
+
+@dataclass(frozen=True)
+class ControlLaw:
+    design: str                        # "paper" or "lqr"
+    insect: str
+    inputs: tuple[str, ...]            # the inputs the law drives (names of CONTROL_NAMES)
+    controller: SampledController      # gains on (x_{k-D}, u_{k-D} .. u_{k-1}) of those inputs
+    delay_wingbeats: int
+    input_weight_scale: float
+    limit_rad: float
+    period_nd: float                   # wingbeat period, c/U
+    eigenvalues_z: np.ndarray          # designed closed loop per wingbeat (rigid-body model)
+    eigenvalues_uc: np.ndarray         # ln z / T of the nonzero ones, U/c
+
+    @property
+    def columns(self) -> list[int]:
+        return [CONTROL_NAMES.index(n) for n in self.inputs]
+
+
+@dataclass(frozen=True)
+class LawMemory:
+    """What the law remembers: the inputs it sent (design subset) for the next D wingbeats'
+    computations, newest first (u_{k-1}, u_{k-2}, ...), and the saturation count."""
+
+    sent: tuple[np.ndarray, ...]
+    saturated_wingbeats: int = 0
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    wingbeat_index: int                # the wingbeat it applies to
+    measured_wingbeat_index: int       # -1: no measurement (a zero control of the first D wingbeats)
+    control: ControlInputs             # the four inputs, clipped
+    unsaturated_rad: np.ndarray        # (4,) before the limits
+    saturated: tuple[bool, bool, bool, bool]
+    saturated_wingbeats: int
+
+
+def check_input_limit(limit_rad: float) -> None:
+    if not (math.isfinite(limit_rad) and 0.0 < limit_rad <= MAX_INPUT_LIMIT_RAD):
+        shown = f"{math.degrees(limit_rad):g} deg" if math.isfinite(limit_rad) else repr(limit_rad)
+        raise ControlLawError(f"the input limit must be > 0 and <= {math.degrees(MAX_INPUT_LIMIT_RAD):g} deg, "
+                              f"got {shown}")
+
+
+def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: int = 1,
+             input_weight_scale: float = DEFAULT_INPUT_WEIGHT_SCALE,
+             limit_rad: float = DEFAULT_INPUT_LIMIT_RAD) -> ControlLaw:
+    """The sampled law of ``design`` for the insect of ``analysis`` (A, B from its derivatives):
+    ``paper`` drives Sun & Wang's pair (dphibar, dPhi), ``lqr`` all four inputs."""
+    if design not in DESIGNS:
+        raise ControlLawError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    if (isinstance(delay_wingbeats, bool) or not isinstance(delay_wingbeats, int)
+            or not MIN_DELAY_WINGBEATS <= delay_wingbeats <= MAX_DELAY_WINGBEATS):
+        raise ControlLawError(f"delay_wingbeats must be an integer in {MIN_DELAY_WINGBEATS}.."
+                              f"{MAX_DELAY_WINGBEATS}, got {delay_wingbeats!r}")
+    if not (math.isfinite(input_weight_scale) and input_weight_scale > 0.0):
+        raise ControlLawError(f"input_weight_scale must be finite and > 0, got {input_weight_scale!r}")
+    check_input_limit(limit_rad)
+    if not analysis.ok or analysis.control is None:
+        raise ControlLawError(f"no control design for {analysis.insect.name}: {analysis.error}")
+    inputs = PAPER_PAIRS[0] if design == "paper" else CONTROL_NAMES
+    period = analysis.scales.wingbeat_period_nd
+    sd = sampled_design(analysis.eigen.system_matrix_nd, analysis.input_matrix_nd, inputs, period,
+                        delay_wingbeats, input_weight_scale)
+    if not sd.stable:
+        raise ControlLawError(f"the {design} design for {analysis.insect.name} is not stable at delay "
+                              f"{delay_wingbeats} (spectral radius {sd.spectral_radius:.4g})")
+    return ControlLaw(design, analysis.insect.name, tuple(inputs), sd.controller, delay_wingbeats,
+                      float(input_weight_scale), float(limit_rad), period, sd.eigenvalues_z,
+                      sd.eigenvalues_equivalent_uc)
+
+
+def initial_memory(law: ControlLaw) -> LawMemory:
+    m = len(law.inputs)
+    return LawMemory(tuple(np.zeros(m) for _ in range(law.delay_wingbeats)))
+
+
+def startup_outputs(law: ControlLaw) -> tuple[ControlOutput, ...]:
+    """The zero controls of wingbeats 0 .. D-1 (sent before the first measurement is used)."""
+    return tuple(ControlOutput(k, -1, ControlInputs(), np.zeros(len(CONTROL_NAMES)), (False,) * 4, 0)
+                 for k in range(law.delay_wingbeats))
+
+
+def control_update(law: ControlLaw, memory: LawMemory, wingbeat: int,
+                   measured_nd) -> tuple[LawMemory, ControlOutput]:
+    """The control of wingbeat ``wingbeat + D`` from the deviation ``measured_nd`` (du+, dw+,
+    dq+, dtheta) at the start of wingbeat ``wingbeat``."""
+    x = np.asarray(measured_nd, dtype=float).reshape(4)
+    # past_inputs of SampledController.control: (u_{k-1}, u_{k-2}, ...), k the wingbeat computed
+    raw = law.controller.control(x, memory.sent)
+    full = np.zeros(len(CONTROL_NAMES))
+    full[law.columns] = raw
+    clipped = np.clip(full, -law.limit_rad, law.limit_rad)
+    saturated = tuple(bool(abs(v) > law.limit_rad) for v in full)
+    count = memory.saturated_wingbeats + int(any(saturated))
+    sent = (clipped[law.columns],) + memory.sent[:-1]
+    out = ControlOutput(wingbeat + law.delay_wingbeats, wingbeat, ControlInputs.from_array(clipped), full,
+                        saturated, count)
+    return LawMemory(sent, count), out
