@@ -350,9 +350,11 @@ class SampledController:
         return u
 
 
-def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay: int) -> np.ndarray:
-    """Transition matrix of the plant x_{k+1} = Phi x_k + Gamma u_k with the controller fed
-    y_k = x_{k - actual_delay}. State xi_k = (x_k, ..., x_{k-L}, u_{k-1}, ..., u_{k-M})."""
+def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay: int,
+                        gamma_prev=None) -> np.ndarray:
+    """Transition matrix of the plant x_{k+1} = Phi x_k + Gamma u_k (+ Gamma_prev u_{k-1}, e.g.
+    an identified model) with the controller fed y_k = x_{k - actual_delay}. State
+    xi_k = (x_k, ..., x_{k-L}, u_{k-1}, ..., u_{k-M})."""
     n, m = gamma.shape
     lx, mu = actual_delay, max(controller.design_delay, 1)
     size = n * (lx + 1) + m * mu
@@ -371,6 +373,8 @@ def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay:
     t = np.zeros((size, size))
     t[xs(0), xs(0)] = phi
     t[xs(0)] += gamma @ u_row
+    if gamma_prev is not None:
+        t[xs(0), us(0)] += gamma_prev
     for i in range(lx):
         t[xs(i + 1), xs(i)] = np.eye(n)
     t[us(0)] = u_row

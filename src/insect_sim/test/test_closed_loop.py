@@ -1,0 +1,158 @@
+"""The closed loop in-process (insect_sim.dynamics.closed_loop, insect_stability.control_law,
+insect_stability.closed_loop_identification): the same functions the flight-controller and
+kinematics nodes call (the bus run equals this, test/test_flight_controller.py).
+
+- the law: the sampled controller's output, the limits and the saturation count;
+- the controlled kinematics with zero controls are the trim's (to rounding: the times are one
+  period later), and the law off is the open-loop run bit for bit;
+- the hoverfly hovers 2000 wingbeats with a disturbance (u, w, q, theta in turn) every 50
+  wingbeats, every one decays; from that run the closed loop is identified with the inputs known.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from insect_aero.kinematics import ZERO_CONTROL, ControlInputs, wing_angles
+from insect_stability.analysis import analyse_insect
+from insect_stability.closed_loop_identification import identify_closed_loop
+from insect_stability.control_law import (ControlLawError, check_input_limit, control_update, initial_memory,
+                                          make_law, startup_outputs)
+from insect_sim.dynamics.closed_loop import controlled_wingbeat_angles, run_closed_loop
+from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
+from insect_sim.dynamics.orbit import find_periodic_orbit
+from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
+from insect_sim.graph.sim_setup import build_setup
+
+SPW = 32
+DISTURBANCES = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
+
+
+@pytest.fixture(scope="module")
+def analyses():
+    return {name: analyse_insect(name, with_paper_check=False) for name in ("hoverfly",)}
+
+
+def _sim(insect):
+    system = build_setup(insect, SPW, "midpoint").system
+    return system, find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
+
+
+def _every_50(system, wingbeats, amplitude=0.005, first=5):
+    """A step disturbance every 50 wingbeats at a wingbeat's first step: u, w, q, theta in turn."""
+    due = {}
+    for i, j in enumerate(range(first, wingbeats, 50)):
+        k = j * SPW
+        due[k] = [parse_request([DISTURBANCES[i % 4]], [amplitude], DisturbanceLimits(), system, k * system.dt_s)]
+    return due
+
+
+def test_law_is_the_sampled_controller_with_limits(analyses):
+    law = make_law(analyses["hoverfly"], "lqr", delay_wingbeats=2, input_weight_scale=1.0,
+                   limit_rad=math.radians(2.0))
+    assert law.inputs == ("dPhi", "dphibar", "dalpha1", "dalpha2") and law.delay_wingbeats == 2
+    assert [o.wingbeat_index for o in startup_outputs(law)] == [0, 1]
+    mem = initial_memory(law)
+    x = np.array([0.0, 0.0, 0.01, 0.0])
+    mem, out = control_update(law, mem, 0, x)
+    assert out.wingbeat_index == 2 and out.measured_wingbeat_index == 0
+    np.testing.assert_array_equal(out.unsaturated_rad, law.controller.control(x, (np.zeros(4), np.zeros(4))))
+    clipped = np.clip(out.unsaturated_rad, -law.limit_rad, law.limit_rad)
+    np.testing.assert_array_equal(out.control.as_array(), clipped)
+    assert out.saturated == tuple(abs(v) > law.limit_rad for v in out.unsaturated_rad) and any(out.saturated)
+    assert out.saturated_wingbeats == 1
+    # the memory holds what was sent (clipped), newest first
+    np.testing.assert_array_equal(mem.sent[0], clipped)
+    mem2, out2 = control_update(law, mem, 1, np.zeros(4))
+    np.testing.assert_array_equal(out2.unsaturated_rad, law.controller.control(np.zeros(4), mem.sent))
+    assert out2.saturated_wingbeats == 1 + any(out2.saturated)
+
+
+@pytest.mark.parametrize("kwargs, reason", [
+    ({"design": "pid"}, "design must be one of"),
+    ({"delay_wingbeats": 0}, "delay_wingbeats must be an integer in 1..8"),
+    ({"delay_wingbeats": 9}, "delay_wingbeats must be an integer in 1..8"),
+    ({"input_weight_scale": 0.0}, "input_weight_scale must be finite and > 0"),
+    ({"input_weight_scale": math.nan}, "input_weight_scale must be finite and > 0"),
+    ({"limit_rad": 0.0}, "input limit must be > 0"),
+    ({"limit_rad": math.radians(25.0)}, "<= 20 deg"),
+])
+def test_law_refuses_bad_settings(analyses, kwargs, reason):
+    with pytest.raises(ControlLawError, match=reason):
+        make_law(analyses["hoverfly"], **kwargs)
+    if "limit_rad" in kwargs:
+        with pytest.raises(ControlLawError, match=reason):
+            check_input_limit(kwargs["limit_rad"])
+
+
+def test_zero_controls_are_the_trim_kinematics_and_law_off_is_the_open_loop():
+    system, orbit = _sim("hoverfly")
+    zero = {k: ZERO_CONTROL for k in range(-1, 4)}
+    angles = controlled_wingbeat_angles(system, 2, "midpoint", zero)
+    trim = wing_angles(system.kinematics, np.array([kinematics_time_s(system, i, "midpoint") for i in range(SPW)]))
+    # the same instant one period later: equal to rounding of cos(2 pi n (t + T))
+    for field in ("stroke", "stroke_rate", "pitch", "pitch_rate", "pitch_accel"):
+        a, b = getattr(angles, field), getattr(trim, field)
+        assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), field
+    with pytest.raises(KeyError):
+        controlled_wingbeat_angles(system, 4, "midpoint", zero)
+    # law None: exactly the open-loop loop of the graph without the controller
+    due = _every_50(system, 3, first=1)
+    run = run_closed_loop(system, orbit, None, 3 * SPW, "midpoint", due)
+    y = np.array(orbit.samples[0], dtype=float)
+    from insect_sim.dynamics.disturbance_requests import apply_request
+    for k in range(3 * SPW + 1):
+        for req in due.get(k, ()):
+            y = apply_request(system, y, k * system.dt_s, req, orbit.samples[k % SPW])
+        assert np.array_equal(run.states[k], y), k
+        if k < 3 * SPW:
+            ang = wing_angles(system.kinematics, kinematics_time_s(system, k, "midpoint"))
+            y = advance(system, y, aero_sample(system, ang, y, breakdown=False), k * system.dt_s, system.dt_s)
+    assert run.outputs == ()
+
+
+def test_blend_keeps_angles_continuous_across_a_control_change():
+    system, _ = _sim("hoverfly")
+    c = ControlInputs(math.radians(3.0), math.radians(-4.0), math.radians(2.0), math.radians(1.0))
+    controls = {0: ZERO_CONTROL, 1: c, 2: c}
+    last = controlled_wingbeat_angles(system, 0, "midpoint", controls)
+    first = controlled_wingbeat_angles(system, 1, "midpoint", controls)
+    # one step apart across the pronation where the change is blended in: the angle moves by
+    # about its rate times dt, not by the input's jump
+    dt = system.dt_s
+    for angle, rate in (("stroke", "stroke_rate"), ("pitch", "pitch_rate")):
+        jump = getattr(first, angle)[0] - getattr(last, angle)[-1]
+        predicted = 0.5 * (getattr(first, rate)[0] + getattr(last, rate)[-1]) * dt
+        assert abs(jump - predicted) < 0.05 * abs(predicted) + 1e-6, angle
+
+
+def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analyses):
+    """The issue's run (item 5): 2000 wingbeats, a disturbance every 50, each decays; then the
+    closed loop identified from the same run with the inputs known, against the design."""
+    wingbeats = 2000
+    law = make_law(analyses["hoverfly"], "paper")
+    system, orbit = _sim("hoverfly")
+    due = _every_50(system, wingbeats)
+    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
+    assert run.diverged_at_step is None
+    assert len(run.states) == wingbeats * SPW + 1
+    x = run.stroboscopic(SPW)
+    starts = sorted(k // SPW for k in due)
+    assert len(starts) == 40
+    for j in starts:
+        peak = np.max(np.abs(x[j:j + 5]))
+        settled = np.max(np.abs(x[j + 45:j + 50]))
+        # decays: after 45 wingbeats under a fifth of its first wingbeats' size (the slowest
+        # designed root, -0.0059 U/c, gives e^{-0.0059 * 45 T} = 0.13 for the heave mode)
+        assert settled < 0.2 * peak, (j, settled, peak)
+    assert run.outputs[-1].saturated_wingbeats == 0
+    ident = identify_closed_loop(x, run.controls()[:wingbeats], law, skip=[j - 1 for j in starts])
+    assert np.all(ident.fit_r2 > 0.999)
+    # measured (docs/control.md §7): the slowest root within 0.1 %, the others 6-7 % from the
+    # design (the wingbeat-resolved input path against the cycle-average B); bound with margin
+    assert ident.relative_difference[np.argmin(np.abs(ident.design_eigenvalues_uc))] < 0.01
+    assert np.all(ident.relative_difference < 0.10), ident.relative_difference
+    assert np.all(ident.closed_eigenvalues_uc.real < 0)
