@@ -32,8 +32,12 @@ from . import control as ctl
 from .control_law import ControlLaw
 from .identification import IdentificationError, match_eigenvalues
 
-#: eigenvalues z of the closed loop below this are the dead-beat part of the delayed model (z = 0)
-ZERO_Z = 1e-6
+#: closed-loop eigenvalues compared: |z| per wingbeat at least this. A mode that decays more than
+#: tenfold within one wingbeat is not resolved by once-per-wingbeat samples (and is beyond the
+#: cycle-average model's range, docs/control.md §5); the delayed model's dead-beat part is z = 0.
+RESOLVED_Z = 0.1
+#: relative singular value below which a combination of regressors counts as not excited
+RCOND = 1e-8
 
 
 @dataclass(frozen=True)
@@ -45,17 +49,17 @@ class ClosedLoopIdentification:
     open_eigenvalues_uc: np.ndarray
     closed_matrix: np.ndarray           # control.sampled_closed_loop layout
     closed_eigenvalues_uc: np.ndarray   # matched to design_eigenvalues_uc, same order
-    design_eigenvalues_uc: np.ndarray   # the law's nonzero closed-loop eigenvalues (rigid-body model)
+    design_eigenvalues_uc: np.ndarray   # the law's closed-loop eigenvalues (rigid-body model), |z| >= RESOLVED_Z
     relative_difference: np.ndarray     # |identified - design| / |design|, per eigenvalue
     fit_r2: np.ndarray                  # per state row
+    regressor_rank: int                 # of x_k, u_{k-1}, u_k (4 + 2m when the inputs are independent)
     relative_residual: float
     n_transitions: int
 
 
-def _nonzero_uc(t: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
-    z = np.linalg.eigvals(t)
-    z = z[np.abs(z) > ZERO_Z]
-    return z, np.log(z.astype(complex)) / period
+def _resolved_uc(z: np.ndarray, period: float, floor: float) -> np.ndarray:
+    z = np.asarray(z, complex)
+    return np.log(z[np.abs(z) >= floor]) / period
 
 
 def identify_closed_loop(x: np.ndarray, u: np.ndarray, law: ControlLaw, skip=()) -> ClosedLoopIdentification:
@@ -75,10 +79,13 @@ def identify_closed_loop(x: np.ndarray, u: np.ndarray, law: ControlLaw, skip=())
         raise IdentificationError(f"{reg.shape[0]} transitions for {reg.shape[1]} unknowns per row")
     scale = np.max(np.abs(reg), axis=0)
     scale[scale == 0] = 1.0
-    sol, _, rank, _ = np.linalg.lstsq(reg / scale, out, rcond=None)
-    if rank < reg.shape[1]:
-        raise IdentificationError(f"regressors of rank {rank} < {reg.shape[1]}: the run does not excite "
-                                  "the inputs independently of the state")
+    # minimum-norm solution: under a law the inputs can be collinear (lqr drives dPhi and dalpha1
+    # from nearly the same state combination); only their combinations that occur are
+    # identified, which is what the closed loop with the same law uses
+    sol, _, rank, _ = np.linalg.lstsq(reg / scale, out, rcond=RCOND)
+    if rank < 4 + m:
+        raise IdentificationError(f"regressors of rank {rank} < {4 + m}: the run does not excite the state "
+                                  "and the inputs enough")
     coef = (sol / scale[:, None]).T
     phi, gamma_prev, gamma = coef[:, :4], coef[:, 4:4 + m], coef[:, 4 + m:]
     res = out - reg @ coef.T
@@ -87,8 +94,8 @@ def identify_closed_loop(x: np.ndarray, u: np.ndarray, law: ControlLaw, skip=())
     period = law.period_nd
     a_open = np.real(logm(phi)) / period
     closed = ctl.sampled_closed_loop(phi, gamma, law.controller, law.delay_wingbeats, gamma_prev)
-    _, ident_uc = _nonzero_uc(closed, period)
-    design = np.asarray(law.eigenvalues_uc, complex)
-    matched, rel = match_eigenvalues(design, ident_uc)
+    design = _resolved_uc(law.eigenvalues_z, period, RESOLVED_Z)
+    # every identified root down to a tenth of the floor, so a design root near the floor finds its match
+    matched, rel = match_eigenvalues(design, _resolved_uc(np.linalg.eigvals(closed), period, 0.1 * RESOLVED_Z))
     return ClosedLoopIdentification(phi, gamma, gamma_prev, a_open, np.linalg.eigvals(a_open), closed, matched,
-                                    design, rel, r2, float(np.linalg.norm(res) / np.linalg.norm(out)), len(ks))
+                                    design, rel, r2, int(rank), float(np.linalg.norm(res) / np.linalg.norm(out)), len(ks))
