@@ -29,7 +29,7 @@ VENV_BIN = Path(sys.executable).parent
 HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
 HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
 SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
-NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node')
+NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'flight_controller')
 
 
 # ------------------------------------------------------------------ insect files
@@ -365,6 +365,19 @@ add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--rec
 add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
     r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
 add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('launch-controller-bogus', (*LAUNCH, '--controller', 'pid'), r"--controller: invalid choice: 'pid'")
+for value, reason in (('0', 'at least 1'), ('9', 'at most 8'), ('x', 'not an integer')):
+    add(f'launch-controller-delay-{value}', (*LAUNCH, '--controller', 'paper', '--controller-delay', value),
+        rf'--controller-delay: .*{reason}')
+for value, reason in (('0', 'positive'), ('nan', 'finite'), ('-1', 'positive')):
+    add(f'launch-input-weight-scale-{value}', (*LAUNCH, '--controller', 'lqr', '--input-weight-scale', value),
+        rf'--input-weight-scale: .*{reason}')
+add('launch-input-limit-25', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '25'),
+    r'--input-limit-deg: the input limit must be > 0 and <= 20 deg, got 25 deg')
+add('launch-input-limit-0', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '0'),
+    r'--input-limit-deg: .*positive')
+add('launch-controller-options-without-controller', (*LAUNCH, '--controller-delay', '2'),
+    r'--controller-delay: needs --controller paper or lqr')
 add('launch-insect-yaml', (*LAUNCH, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2',
     t1('pitch_inertia_kg_m2', '1.84e-30'))
 
@@ -544,6 +557,20 @@ add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bog
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
+add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', 'controlled:=maybe'),
+    r'ERROR.*parameter controlled: ', how='node')
+FC = ('flight_controller', '--ros-args', '-p')
+for param, value, reason in (
+        ('design', 'pid', r"'pid' is not one of paper, lqr"),
+        ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
+        ('input_weight_scale', '0.0', ''), ('input_weight_scale', '.nan', ''),
+        ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
+        ('input_limit_deg', '.nan', ''), ('steps_per_wingbeat', '4', ''),
+        ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE")):
+    add(f'node-flight-controller-{param}-{value}', (*FC, f'{param}:={value}'), rf'ERROR.*parameter {param}: {reason}',
+        how='node')
+add('executable-flight-controller-design', (*FC, 'design:=pid'), r"ERROR.*parameter design: 'pid'",
+    how='executable')
 
 
 # ------------------------------------------------------------------ running a case

@@ -52,7 +52,8 @@ class FlightControllerNode(Node):
             description="each input is clipped to |u| <= this (deg); saturation is counted in the message",
             read_only=True, floating_point_range=[FloatingPointRange(
                 from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
-        self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
+        with parameter_value("required_subscribers"):
+            self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
         with parameter_value("design", ControlLawError):
             if design not in DESIGNS:
                 raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
