@@ -21,7 +21,8 @@ from insect_stability.analysis import analyse_insect
 from insect_stability.closed_loop_identification import identify_closed_loop
 from insect_stability.control_law import (ControlLawError, check_input_limit, control_update, initial_memory,
                                           make_law, startup_outputs)
-from insect_sim.dynamics.closed_loop import controlled_wingbeat_angles, run_closed_loop
+from insect_sim.dynamics.closed_loop import (controlled_wingbeat_angles, decay_ratios, every_n_wingbeats,
+                                             run_closed_loop)
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
@@ -43,10 +44,10 @@ def _sim(insect):
 
 def _every_50(system, wingbeats, amplitude=0.005, first=5):
     """A step disturbance every 50 wingbeats at a wingbeat's first step: u, w, q, theta in turn."""
-    due = {}
-    for i, j in enumerate(range(first, wingbeats, 50)):
-        k = j * SPW
-        due[k] = [parse_request([DISTURBANCES[i % 4]], [amplitude], DisturbanceLimits(), system, k * system.dt_s)]
+    due = every_n_wingbeats(system, wingbeats, amplitude, 50, first)
+    assert [due[k][0] for k in sorted(due)[:4]] == [
+        parse_request([name], [amplitude], DisturbanceLimits(), system, k * system.dt_s)
+        for name, k in zip(DISTURBANCES, sorted(due))]
     return due
 
 
@@ -142,12 +143,10 @@ def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analys
     x = run.stroboscopic(SPW)
     starts = sorted(k // SPW for k in due)
     assert len(starts) == 40
-    for j in starts:
-        peak = np.max(np.abs(x[j:j + 5]))
-        settled = np.max(np.abs(x[j + 45:j + 50]))
-        # decays: after 45 wingbeats under a fifth of its first wingbeats' size (the slowest
-        # designed root, -0.0059 U/c, gives e^{-0.0059 * 45 T} = 0.13 for the heave mode)
-        assert settled < 0.2 * peak, (j, settled, peak)
+    # decays: after 45 wingbeats under a fifth of its first wingbeats' size (the slowest
+    # designed root, -0.0059 U/c, gives e^{-0.0059 * 45 T} = 0.13 for the heave mode)
+    ratios = decay_ratios(x, starts)
+    assert np.all(ratios < 0.2), ratios
     assert run.outputs[-1].saturated_wingbeats == 0
     ident = identify_closed_loop(x, run.controls()[:wingbeats], law, skip=[j - 1 for j in starts])
     assert np.all(ident.fit_r2 > 0.999)

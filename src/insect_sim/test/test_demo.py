@@ -18,21 +18,23 @@ def test_demo_end_to_end(tmp_path, ros_env):
                            "--timeout", str(BUS_RUN_GUARD_S), "--out", str(out)], env=ros_env,
                           capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for k in range(1, 5):
-        assert f"[demo {k}/4]" in proc.stderr
+    for k in range(1, 6):
+        assert f"[demo {k}/5]" in proc.stderr
     assert "[launch] wingbeat" in proc.stderr           # the bus run's progress is shown
     assert f"report: {out / 'report.md'}" in proc.stdout
     assert "Table 4 - eigenvalues" in proc.stdout        # the analysis tables against the paper
     for name in ("analysis.json", "analysis.md", "run.mcap", "bag_analysis/bag_analysis.json", "report.md"):
         assert (out / name).is_file(), name
     report = (out / "report.md").read_text()
-    for heading in ("## 1. Analysis against the paper", "## 2. Eigenvalues", "## 3. Figures"):
+    for heading in ("## 1. Analysis against the paper", "## 2. Eigenvalues", "## 3. Figures",
+                    "## 4. Open loop vs closed loop (flight controller)"):
         assert heading in report
     live = [line for line in report.splitlines() if "live vs offline" in line]
     assert live and "IDENTICAL" in live[0], live
     assert "paper Table 4" in report and "Table 5" in report
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
-    assert len(images) == 6
+    assert len(images) == 8
+    assert (out / "closed_loop" / "responses.png").is_file()
     for image in images:
         path = out / image
         assert path.is_file() and path.stat().st_size > 10_000, image

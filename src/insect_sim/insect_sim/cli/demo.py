@@ -9,8 +9,11 @@
    (``insect-hover launch --record``); the estimator identifies A online;
 3. offline identification of the bag (``insect-hover analyze-bag``; ``bag_analysis/``: JSON and
    PNG plots), with the check that it equals the live estimate;
-4. the report, ``report.md``: the tables against the paper, live vs offline vs derivative
-   eigenvalues, the plots.
+4. open loop vs closed loop, in-process (the bus graph's functions, docs/control.md §6-7): the
+   same disturbance without and with the flight controller (design ``paper``), and the closed loop
+   identified from a 200-wingbeat run with a disturbance every 50 wingbeats;
+5. the report, ``report.md``: the tables against the paper, live vs offline vs derivative
+   eigenvalues, the plots, open vs closed loop.
 
 Everything goes to ``DIR`` (default ``out/<insect>/``, relative to the current directory). The
 default folder is the demo's own and is replaced on every run, so the README's command can be run
@@ -40,7 +43,13 @@ PROG = "insect-hover demo"
 #: segments leave the linear range (measured on the hoverfly: with 40, the slow subsidence is
 #: identified as a divergence, +0.005 U/c; with 10, -0.0061 against -0.0058 from the derivatives).
 DEFAULT_SEGMENT_WINGBEATS = 10
-STAGES = 4
+STAGES = 5
+#: the closed-loop stage: run length and disturbance size (docs/control.md §7's scenario, shorter)
+CLOSED_LOOP_WINGBEATS = 200
+OPEN_LOOP_WINGBEATS = 50   # the closed loop's second disturbance comes at wingbeat 55
+CLOSED_LOOP_AMPLITUDE = 0.005
+#: its time step: that of docs/control.md §7's runs (the bus run's --steps-per-wingbeat is not needed here)
+CLOSED_LOOP_STEPS_PER_WINGBEAT = 32
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -150,11 +159,53 @@ def offline_stage(args, bag: Path, out: Path):
     return result, files
 
 
+def closed_loop_stage(args, hover, out: Path):
+    """Stage 4: open loop vs closed loop in-process; (OpenClosedData, {name: PNG})."""
+    import numpy as np
+
+    from insect_stability.closed_loop_identification import identify_closed_loop
+    from insect_stability.control_law import make_law
+    from insect_stability.reporting.closed_loop import OpenClosedData, plot_closed_loop_eigenvalues, plot_open_closed
+
+    from insect_sim.dynamics.closed_loop import decay_ratios, every_n_wingbeats, run_closed_loop
+    from insect_sim.dynamics.orbit import find_periodic_orbit
+    from insect_sim.graph.sim_setup import build_setup
+    w, spw = CLOSED_LOOP_WINGBEATS, CLOSED_LOOP_STEPS_PER_WINGBEAT
+    _stage(4, f"open vs closed loop in-process: flight controller 'paper', {w} wingbeats, a disturbance every 50 "
+              f"({spw} steps per wingbeat)")
+    law = make_law(hover, "paper")
+    system = build_setup(args.insect, spw, "midpoint").system
+    orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
+    due = every_n_wingbeats(system, w, CLOSED_LOOP_AMPLITUDE)
+    first = min(due)
+    opened = run_closed_loop(system, orbit, None, OPEN_LOOP_WINGBEATS * spw, "midpoint", {first: due[first]})
+    closed = run_closed_loop(system, orbit, law, w * spw, "midpoint", due)
+    x = closed.stroboscopic(spw)
+    starts = sorted(k // spw for k in due)
+    ident = identify_closed_loop(x, closed.controls()[:w], law, skip=[j - 1 for j in starts])
+    end = (f"diverged at wingbeat {opened.diverged_at_step / spw:.1f} (hard limit)" if opened.diverged_at_step
+           is not None else f"{OPEN_LOOP_WINGBEATS} wingbeats, max |δθ| {np.max(np.abs(opened.deviation_nd[:, 3])):.3g} rad")
+    data = OpenClosedData(
+        hover.insect.name, f"paper (dphibar, dPhi), D = {law.delay_wingbeats}, s = {law.input_weight_scale:g}, "
+                           f"limit {np.degrees(law.limit_rad):g} deg",
+        f"du_nd = {CLOSED_LOOP_AMPLITUDE:g} at wingbeat {first // spw}", opened.stroboscopic(spw), end,
+        x[:OPEN_LOOP_WINGBEATS + 1], np.linalg.eigvals(hover.eigen.system_matrix_nd), ident.design_eigenvalues_uc,
+        ident.closed_eigenvalues_uc, ident.relative_difference, f"{w} wingbeats, {len(starts)} disturbances",
+        decay_ratios(x, starts), closed.outputs[-1].saturated_wingbeats)
+    folder = out / "closed_loop"
+    folder.mkdir(exist_ok=True)
+    figures = {"closed_loop_responses": plot_open_closed(data, folder / "responses.png"),
+               "closed_loop_eigenvalues": plot_closed_loop_eigenvalues(data, folder / "eigenvalues.png")}
+    _say("    identified closed loop (U/c): " + ", ".join(f"{z:.5f}" for z in ident.closed_eigenvalues_uc)
+         + "; design: " + ", ".join(f"{z:.5f}" for z in ident.design_eigenvalues_uc))
+    return data, figures
+
+
 def report_stage(args, insect, out: Path, bag: Path, result, files: dict, hover, tables_md: str, timings_text: str,
-                 t_start: float) -> Path:
-    """Stage 4: report.md (the commands, the bag, the wall times, then the analyses)."""
+                 t_start: float, closed_loop=None) -> Path:
+    """Stage 5: report.md (the commands, the bag, the wall times, then the analyses)."""
     from insect_stability.reporting.report import write_report
-    _stage(4, "report")
+    _stage(5, "report")
     run_info = {
         "insect": f"{insect.name} ({args.insect})",
         "commands": f"`insect-hover analyze --insect {args.insect}`; `insect-hover launch --insect {args.insect} "
@@ -165,7 +216,7 @@ def report_stage(args, insect, out: Path, bag: Path, result, files: dict, hover,
         "wall time": timings_text + f" (total {time.monotonic() - t_start:.1f} s before the report)",
     }
     return write_report(out / "report.md", result, {k: v for k, v in files.items() if k != "json"},
-                        hover, tables_md, run_info)
+                        hover, tables_md, run_info, closed_loop=closed_loop)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -197,8 +248,12 @@ def run(args: argparse.Namespace) -> int:
         return 1
     result, files = offline
     timings["offline analysis"] = time.monotonic() - t0
+    t0 = time.monotonic()
+    closed_loop = closed_loop_stage(args, hover, out)
+    timings["closed loop"] = time.monotonic() - t0
     timings_text = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
-    report = report_stage(args, insect, out, bag, result, files, hover, tables_md, timings_text, t_start)
+    report = report_stage(args, insect, out, bag, result, files, hover, tables_md, timings_text, t_start,
+                          closed_loop)
     total = time.monotonic() - t_start
     _say(f"[demo] {live_summary(result)}")
     _say(f"[demo] done in {total:.1f} s ({timings_text})")

@@ -122,3 +122,25 @@ def run_closed_loop(system: BodyWingSystem, orbit: PeriodicOrbit, law: ControlLa
             angles = beat.at(k % n)
         y = advance(system, y, aero_sample(system, angles, y, breakdown=False), k * dt, dt)
     return ClosedLoopRun(np.array(states), np.array(devs), tuple(outputs), diverged)
+
+
+#: the order of the scripted step disturbances of :func:`every_n_wingbeats`
+DISTURBANCE_NAMES = ("du_nd", "dw_nd", "dq_nd", "dtheta_rad")
+
+
+def every_n_wingbeats(system: BodyWingSystem, wingbeats: int, amplitude: float, every: int = 50,
+                      first: int = 5) -> dict[int, list[DisturbanceRequest]]:
+    """A step disturbance of ``amplitude`` at the first step of wingbeats first, first + every,
+    ... below ``wingbeats``: u, w, q, theta in turn (issue 12 item 5's scenario)."""
+    from .disturbance_requests import DisturbanceLimits, parse_request
+    n = system.steps_per_wingbeat
+    return {j * n: [parse_request([DISTURBANCE_NAMES[i % 4]], [amplitude], DisturbanceLimits(), system,
+                                  j * n * system.dt_s)]
+            for i, j in enumerate(range(first, wingbeats, every))}
+
+
+def decay_ratios(x: np.ndarray, starts, settle: int = 45, window: int = 5) -> np.ndarray:
+    """Per disturbance at wingbeat j: max |x| over wingbeats j + settle .. j + settle + window
+    over max |x| over j .. j + window (x the stroboscopic deviations)."""
+    return np.array([np.max(np.abs(x[j + settle:j + settle + window])) / np.max(np.abs(x[j:j + window]))
+                     for j in starts])

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from insect_stability.offline import AGREEMENT_TOLERANCE, BagAnalysis, live_summary, paper_table4_eigenvalues
 from insect_stability.offline.render_text import MODE_HEADER, fit_rows, mode_rows, segment_table
+from insect_stability.reporting.closed_loop import closed_loop_section
 from insect_stability.reporting.formatting import render_table, signed_complex_pm
 
 
@@ -135,8 +136,9 @@ def notes_section(bag: BagAnalysis) -> list[str]:
 
 
 def render_report(bag: BagAnalysis, figures: dict, hover=None, paper_tables_markdown: str | None = None,
-                  run: dict | None = None, base_dir=None) -> str:
-    """The report's markdown; file paths relative to ``base_dir`` when it is given."""
+                  run: dict | None = None, base_dir=None, closed_loop=None) -> str:
+    """The report's markdown; file paths relative to ``base_dir`` when it is given.
+    ``closed_loop``: (reporting.closed_loop.OpenClosedData, its figures) for section 4."""
     base = Path(base_dir) if base_dir is not None else None
 
     def rel(p) -> str:
@@ -144,13 +146,16 @@ def render_report(bag: BagAnalysis, figures: dict, hover=None, paper_tables_mark
         return os.path.relpath(p, base) if base is not None else str(p)
 
     out = (title_section(bag.insect.name, dict(run or {})) + analysis_section(hover, paper_tables_markdown)
-           + eigenvalue_section(bag, rel) + figures_section(figures, rel) + notes_section(bag))
+           + eigenvalue_section(bag, rel) + figures_section(figures, rel))
+    if closed_loop is not None:
+        out += closed_loop_section(*closed_loop, rel)
+    out += notes_section(bag)
     return "\n".join(out) + "\n"
 
 
 def write_report(path, bag: BagAnalysis, figures: dict, hover=None, paper_tables_markdown: str | None = None,
-                 run: dict | None = None) -> Path:
+                 run: dict | None = None, closed_loop=None) -> Path:
     path = Path(path)
-    text = render_report(bag, figures, hover, paper_tables_markdown, run, base_dir=path.parent)
+    text = render_report(bag, figures, hover, paper_tables_markdown, run, base_dir=path.parent, closed_loop=closed_loop)
     path.write_text(text, encoding="utf-8")
     return path
