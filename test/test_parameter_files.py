@@ -35,11 +35,13 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
     from insect_sim.nodes.dynamics_node import DynamicsNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
     from insect_sim.nodes.estimator_node import EstimatorNode
+    from insect_sim.nodes.flight_controller_node import FlightControllerNode
 
     data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
     common = data["/**"]["ros__parameters"]
     for cls, name in ((KinematicsNode, "wing_kinematics"), (AeroNode, "aero"),
-                      (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics")):
+                      (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics"),
+                      (FlightControllerNode, "flight_controller")):
         values = {**common, **data[name]["ros__parameters"]}
         if cls is AeroNode:
             values.pop("steps_per_wingbeat")       # the aero node needs no time step

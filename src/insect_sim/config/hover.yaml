@@ -12,6 +12,7 @@ wing_kinematics:
     load_mode: midpoint
     lead_steps: 2
     min_subscribers: 1
+    controlled: false          # true: apply the flight controller's inputs (docs/control.md §6)
 aero:
   ros__parameters:
     min_subscribers: 1
@@ -32,3 +33,9 @@ stability_estimator:
     convergence_tolerance: 0.01
     min_events: 4
     identification_range_nd: 0.02
+flight_controller:            # ros2 run insect_sim flight_controller (with wing_kinematics controlled: true)
+  ros__parameters:
+    design: paper
+    delay_wingbeats: 1
+    input_weight_scale: 100.0
+    input_limit_deg: 10.0
