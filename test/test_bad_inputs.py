@@ -376,6 +376,9 @@ add('launch-input-limit-25', (*LAUNCH, '--controller', 'paper', '--input-limit-d
     r'--input-limit-deg: the input limit must be > 0 and <= 20 deg, got 25 deg')
 add('launch-input-limit-0', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '0'),
     r'--input-limit-deg: .*positive')
+for value, reason in (('3', r'the dither must be >= 0 and <= 2 deg, got 3 deg'), ('-1', 'the dither must be'),
+                      ('nan', 'must be finite'), ('x', 'not a number')):
+    add(f'launch-dither-{value}', (*LAUNCH, '--controller', 'paper', '--dither-deg', value), rf'--dither-deg: .*{reason}')
 add('launch-controller-options-without-controller', (*LAUNCH, '--controller-delay', '2'),
     r'--controller-delay: needs --controller paper or lqr')
 add('launch-insect-yaml', (*LAUNCH, '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.pitch_inertia_kg_m2',
@@ -566,6 +569,7 @@ for param, value, reason in (
         ('input_weight_scale', '0.0', ''), ('input_weight_scale', '.nan', ''),
         ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
         ('input_limit_deg', '.nan', ''), ('steps_per_wingbeat', '4', ''),
+        ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', ''),
         ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE")):
     add(f'node-flight-controller-{param}-{value}', (*FC, f'{param}:={value}'), rf'ERROR.*parameter {param}: {reason}',
         how='node')

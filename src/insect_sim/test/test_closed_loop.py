@@ -19,8 +19,9 @@ import pytest
 from insect_aero.kinematics import ZERO_CONTROL, ControlInputs, wing_angles
 from insect_stability.analysis import analyse_insect
 from insect_stability.closed_loop_identification import identify_closed_loop
-from insect_stability.control_law import (ControlLawError, check_input_limit, control_update, initial_memory,
+from insect_stability.control_law import (ControlLawError, check_input_limit, control_update, dither, initial_memory,
                                           make_law, startup_outputs)
+from insect_stability.identification import match_eigenvalues
 from insect_sim.dynamics.closed_loop import (controlled_wingbeat_angles, decay_ratios, every_n_wingbeats,
                                              run_closed_loop)
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
@@ -80,6 +81,8 @@ def test_law_is_the_sampled_controller_with_limits(analyses):
     ({"input_weight_scale": math.nan}, "input_weight_scale must be finite and > 0"),
     ({"limit_rad": 0.0}, "input limit must be > 0"),
     ({"limit_rad": math.radians(25.0)}, "<= 20 deg"),
+    ({"dither_rad": math.radians(3.0)}, "the dither must be >= 0 and <= 2 deg"),
+    ({"dither_rad": -0.001}, "the dither must be"),
 ])
 def test_law_refuses_bad_settings(analyses, kwargs, reason):
     with pytest.raises(ControlLawError, match=reason):
@@ -148,10 +151,35 @@ def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analys
     ratios = decay_ratios(x, starts)
     assert np.all(ratios < 0.2), ratios
     assert run.outputs[-1].saturated_wingbeats == 0
-    ident = identify_closed_loop(x, run.controls()[:wingbeats], law, skip=[j - 1 for j in starts])
+    ident = identify_closed_loop(x, run.controls()[:wingbeats + 1], law, skip=[j - 1 for j in starts])
     assert np.all(ident.fit_r2 > 0.999)
     # measured (docs/control.md §7): the slowest root within 0.1 %, the others 6-7 % from the
     # design (the wingbeat-resolved input path against the cycle-average B); bound with margin
     assert ident.relative_difference[np.argmin(np.abs(ident.design_eigenvalues_uc))] < 0.01
     assert np.all(ident.relative_difference < 0.10), ident.relative_difference
     assert np.all(ident.closed_eigenvalues_uc.real < 0)
+
+
+def test_with_a_dither_the_open_loop_a_is_identified_from_the_closed_loop_run(analyses):
+    """A known +-0.2 deg excitation (control_law.dither) makes the plant identifiable from the
+    closed-loop run (docs/control.md §7): its A against the periodic orbit's Floquet exponents
+    (the wingbeat-resolved open loop, without any controller)."""
+    law = make_law(analyses["hoverfly"], "paper", dither_rad=math.radians(0.2), dither_seed=7)
+    signs = dither(law, 12) / law.dither_rad
+    assert set(np.abs(signs)) == {1.0}
+    np.testing.assert_array_equal(dither(law, 12), dither(law, 12))
+    assert not np.array_equal(dither(law, 12), dither(law, 13)) or not np.array_equal(dither(law, 13), dither(law, 14))
+    wingbeats = 400
+    system, orbit = _sim("hoverfly")
+    due = _every_50(system, wingbeats)
+    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
+    assert run.diverged_at_step is None
+    starts = sorted(k // SPW for k in due)
+    ident = identify_closed_loop(run.stroboscopic(SPW), run.controls()[:wingbeats + 1], law,
+                                 skip=[j - 1 for j in starts])
+    floquet = np.log(orbit.floquet_multipliers.astype(complex)) / law.period_nd
+    _, rel = match_eigenvalues(floquet, ident.open_eigenvalues_uc)
+    # measured: 0.4 %, 3 %, 0.8 % (the pair); the phase-0 fit with u_{k+1} absorbed puts the
+    # unstable pair at +0.0014 U/c instead of +0.0073
+    assert np.all(rel < 0.06), rel
+    assert np.all(ident.relative_difference < 0.10), ident.relative_difference

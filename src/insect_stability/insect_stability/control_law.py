@@ -11,6 +11,13 @@ The controls of wingbeats 0..D-1 are zero (nothing has been measured yet). D >= 
 wingbeat k is blended in over the pronation centred on its start (phase -f/2 .. f/2,
 insect_aero.kinematics.controlled_wing_angles), i.e. before x_k exists.
 
+Dither (for identification, off by default): with ``dither_rad`` > 0 a known excitation
++-dither_rad (a sign per input and wingbeat from numpy's PCG64 seeded with (seed, wingbeat), so
+the same in every process) is added to the law's output. Without it the inputs are a function of
+the states, and the plant (open-loop A) cannot be told apart from the law in a closed-loop run
+(Ljung 1999, System Identification, 2nd ed., §13.4: an experiment under output feedback is
+informative only with an external excitation); the closed loop itself needs no dither.
+
 Saturation: each input is clipped to |u| <= ``limit_rad``; the memory holds the clipped (sent)
 inputs, which is what the plant received.
 """
@@ -35,6 +42,8 @@ MAX_DELAY_WINGBEATS = 8
 #: built-in insects (trim stroke amplitudes 55-60 deg, angles of attack 20-45 deg)
 MAX_INPUT_LIMIT_RAD = math.radians(20.0)
 DEFAULT_INPUT_LIMIT_RAD = INPUT_MAX_RAD
+#: the largest dither accepted (a known excitation for identification, well inside the limits)
+MAX_DITHER_RAD = math.radians(2.0)
 #: the input weight scale of the node (docs/control.md §5: s = 100 tolerates delay errors)
 DEFAULT_INPUT_WEIGHT_SCALE = 100.0
 
@@ -55,6 +64,8 @@ class ControlLaw:
     period_nd: float                   # wingbeat period, c/U
     eigenvalues_z: np.ndarray          # designed closed loop per wingbeat (rigid-body model)
     eigenvalues_uc: np.ndarray         # ln z / T of the nonzero ones, U/c
+    dither_rad: float = 0.0            # known excitation added to the driven inputs (0: none)
+    dither_seed: int = 0
 
     @property
     def columns(self) -> list[int]:
@@ -87,9 +98,23 @@ def check_input_limit(limit_rad: float) -> None:
                               f"got {shown}")
 
 
+def check_dither(dither_rad: float) -> None:
+    if not (math.isfinite(dither_rad) and 0.0 <= dither_rad <= MAX_DITHER_RAD):
+        shown = f"{math.degrees(dither_rad):g} deg" if math.isfinite(dither_rad) else repr(dither_rad)
+        raise ControlLawError(f"the dither must be >= 0 and <= {math.degrees(MAX_DITHER_RAD):g} deg, got {shown}")
+
+
+def dither(law: ControlLaw, wingbeat: int) -> np.ndarray:
+    """The dither of the law's inputs (design subset) for ``wingbeat``: +-dither_rad each."""
+    if law.dither_rad == 0.0:
+        return np.zeros(len(law.inputs))
+    rng = np.random.Generator(np.random.PCG64([int(law.dither_seed), int(wingbeat)]))
+    return law.dither_rad * np.where(rng.random(len(law.inputs)) < 0.5, -1.0, 1.0)
+
+
 def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: int = 1,
              input_weight_scale: float = DEFAULT_INPUT_WEIGHT_SCALE,
-             limit_rad: float = DEFAULT_INPUT_LIMIT_RAD) -> ControlLaw:
+             limit_rad: float = DEFAULT_INPUT_LIMIT_RAD, dither_rad: float = 0.0, dither_seed: int = 0) -> ControlLaw:
     """The sampled law of ``design`` for the insect of ``analysis`` (A, B from its derivatives):
     ``paper`` drives Sun & Wang's pair (dphibar, dPhi), ``lqr`` all four inputs."""
     if design not in DESIGNS:
@@ -101,6 +126,7 @@ def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: in
     if not (math.isfinite(input_weight_scale) and input_weight_scale > 0.0):
         raise ControlLawError(f"input_weight_scale must be finite and > 0, got {input_weight_scale!r}")
     check_input_limit(limit_rad)
+    check_dither(dither_rad)
     if not analysis.ok or analysis.control is None:
         raise ControlLawError(f"no control design for {analysis.insect.name}: {analysis.error}")
     inputs = PAPER_PAIRS[0] if design == "paper" else CONTROL_NAMES
@@ -112,7 +138,7 @@ def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: in
                               f"{delay_wingbeats} (spectral radius {sd.spectral_radius:.4g})")
     return ControlLaw(design, analysis.insect.name, tuple(inputs), sd.controller, delay_wingbeats,
                       float(input_weight_scale), float(limit_rad), period, sd.eigenvalues_z,
-                      sd.eigenvalues_equivalent_uc)
+                      sd.eigenvalues_equivalent_uc, float(dither_rad), int(dither_seed))
 
 
 def initial_memory(law: ControlLaw) -> LawMemory:
@@ -132,7 +158,7 @@ def control_update(law: ControlLaw, memory: LawMemory, wingbeat: int,
     dq+, dtheta) at the start of wingbeat ``wingbeat``."""
     x = np.asarray(measured_nd, dtype=float).reshape(4)
     # past_inputs of SampledController.control: (u_{k-1}, u_{k-2}, ...), k the wingbeat computed
-    raw = law.controller.control(x, memory.sent)
+    raw = law.controller.control(x, memory.sent) + dither(law, wingbeat + law.delay_wingbeats)
     full = np.zeros(len(CONTROL_NAMES))
     full[law.columns] = raw
     clipped = np.clip(full, -law.limit_rad, law.limit_rad)

@@ -182,7 +182,7 @@ def closed_loop_stage(args, hover, out: Path):
     closed = run_closed_loop(system, orbit, law, w * spw, "midpoint", due)
     x = closed.stroboscopic(spw)
     starts = sorted(k // spw for k in due)
-    ident = identify_closed_loop(x, closed.controls()[:w], law, skip=[j - 1 for j in starts])
+    ident = identify_closed_loop(x, closed.controls()[:w + 1], law, skip=[j - 1 for j in starts])
     end = (f"diverged at wingbeat {opened.diverged_at_step / spw:.1f} (hard limit)" if opened.diverged_at_step
            is not None else f"{OPEN_LOOP_WINGBEATS} wingbeats, max |δθ| {np.max(np.abs(opened.deviation_nd[:, 3])):.3g} rad")
     data = OpenClosedData(

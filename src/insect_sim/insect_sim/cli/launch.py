@@ -55,6 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="factor on the controller's input weight (default: the node's, 100)")
     parser.add_argument("--input-limit-deg", type=positive_float, default=None, metavar="DEG",
                         help="limit of each control input, (0, 20] deg (default: the node's, 10)")
+    parser.add_argument("--dither-deg", type=finite_float, default=None, metavar="DEG",
+                        help="the controller's known excitation for identifying the open-loop A, [0, 2] deg "
+                             "(default 0)")
     parser.add_argument("--stall-timeout", type=positive_float, default=30.0, metavar="SECONDS",
                         help="report a run in which no step comes for this long and stop it (exit 3; "
                              "default %(default)s)")
@@ -84,14 +87,15 @@ def controller_options(args) -> dict:
     if args.controller == "off":
         for option, value in (("--controller-delay", args.controller_delay != 1),
                               ("--input-weight-scale", args.input_weight_scale is not None),
-                              ("--input-limit-deg", args.input_limit_deg is not None)):
+                              ("--input-limit-deg", args.input_limit_deg is not None),
+                              ("--dither-deg", args.dither_deg is not None)):
             if value:
                 raise UsageError(f"{option}: needs --controller paper or lqr")
         return {}
     import math
 
     from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import ControlLawError, check_input_limit, make_law
+    from insect_stability.control_law import ControlLawError, check_dither, check_input_limit, make_law
     options = {"delay_wingbeats": args.controller_delay}
     if args.input_weight_scale is not None:
         options["input_weight_scale"] = args.input_weight_scale
@@ -101,6 +105,12 @@ def controller_options(args) -> dict:
         except ControlLawError as exc:
             raise UsageError(f"--input-limit-deg: {exc}") from None
         options["input_limit_deg"] = args.input_limit_deg
+    if args.dither_deg is not None:
+        try:
+            check_dither(math.radians(args.dither_deg))
+        except ControlLawError as exc:
+            raise UsageError(f"--dither-deg: {exc}") from None
+        options["dither_deg"] = args.dither_deg
     kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
     try:
         make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,

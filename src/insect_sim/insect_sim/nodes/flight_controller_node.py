@@ -21,8 +21,8 @@ from insect_msgs.msg import BodyState, FlightControl
 from insect_stability.analysis import analyse_insect
 from insect_stability.control_design import DESIGNS
 from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
-                                          MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
-                                          check_input_limit, control_update, initial_memory, make_law, startup_outputs)
+                                          MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
+                                          check_dither, check_input_limit, control_update, initial_memory, make_law, startup_outputs)
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STATE
 from insect_sim.graph.convert import stamp_from_seconds
 from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
@@ -52,6 +52,14 @@ class FlightControllerNode(Node):
             description="each input is clipped to |u| <= this (deg); saturation is counted in the message",
             read_only=True, floating_point_range=[FloatingPointRange(
                 from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
+        dither_deg = self.declare_parameter("dither_deg", 0.0, ParameterDescriptor(
+            description="known excitation +-dither_deg added to each driven input every wingbeat (signs from "
+                        "PCG64 seeded with (dither_seed, wingbeat)); for identifying the open-loop A; 0: none",
+            read_only=True, floating_point_range=[FloatingPointRange(
+                from_value=0.0, to_value=math.degrees(MAX_DITHER_RAD), step=0.0)])).value
+        dither_seed = self.declare_parameter("dither_seed", 0, ParameterDescriptor(
+            description="seed of the dither's signs", read_only=True,
+            integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)])).value
         with parameter_value("required_subscribers"):
             self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
         with parameter_value("design", ControlLawError):
@@ -59,17 +67,20 @@ class FlightControllerNode(Node):
                 raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
         with parameter_value("input_limit_deg", ControlLawError):
             check_input_limit(math.radians(limit_deg))
+        with parameter_value("dither_deg", ControlLawError):
+            check_dither(math.radians(dither_deg))
         with parameter_value("insect"):
             analysis = analyse_insect(insect, with_paper_check=False)
         with parameter_value("design", ControlLawError):
-            self._law = make_law(analysis, design, delay, scale, math.radians(limit_deg))
+            self._law = make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg),
+                                 dither_seed)
         self._memory = initial_memory(self._law)
         self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
         self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._started = False
         z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
         self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "
-                               f"wingbeat(s), limit {limit_deg:g} deg; designed closed loop (U/c): {z}")
+                               f"wingbeat(s), limit {limit_deg:g} deg, dither {dither_deg:g} deg; designed closed loop (U/c): {z}")
 
     def _publish(self, out: ControlOutput, stamp_s: float) -> None:
         c = out.control
