@@ -25,7 +25,7 @@ from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT
                                           check_dither, check_input_limit, control_update, initial_memory, make_law, startup_outputs)
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STATE
 from insect_sim.graph.convert import stamp_from_seconds
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
 
@@ -76,7 +76,7 @@ class FlightControllerNode(Node):
                                  dither_seed)
         self._memory = initial_memory(self._law)
         self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
-        self.create_subscription(BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        self._sub_state = LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._started = False
         z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
         self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "

@@ -26,7 +26,7 @@ from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_CONTROL, TOPIC_KINEMATICS
-from insect_sim.graph.endpoints import declare_required_subscribers, wait_for_named_subscribers
+from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_msgs.msg import FlightControl, WingKinematics
 
@@ -65,8 +65,8 @@ class KinematicsNode(Node):
         self._batch: dict[int, WingKinematics] = {}
         self._controls: dict[int, ControlInputs] = {}
         if self._controlled:
-            self.create_subscription(FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS)
-        self.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+            self._sub_control = LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS)
+        self._sub_clock = LateSubscription(self, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
