@@ -19,7 +19,7 @@ here at all (its kinematics are those of the open loop, bit for bit).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -73,8 +73,7 @@ class ClosedLoopRun:
 
 
 def run_closed_loop(system: BodyWingSystem, orbit: PeriodicOrbit, law: ControlLaw | None, steps: int,
-                    strategy: str, due: Mapping[int, list[DisturbanceRequest]] | None = None,
-                    on_output: Callable[[ControlOutput], None] | None = None) -> ClosedLoopRun:
+                    strategy: str, due: Mapping[int, list[DisturbanceRequest]] | None = None) -> ClosedLoopRun:
     """The node graph's run in-process from the orbit's phase-0 state: at step k the due
     disturbances, the deviation check (StatusMonitor, as the dynamics node), at a wingbeat's
     first step the law's update, the kinematics under the controls, the loads, RK4. ``law``
@@ -94,8 +93,6 @@ def run_closed_loop(system: BodyWingSystem, orbit: PeriodicOrbit, law: ControlLa
     def emit(out: ControlOutput) -> None:
         controls[out.wingbeat_index] = out.control
         outputs.append(out)
-        if on_output is not None:
-            on_output(out)
 
     if law is not None:
         for out in startup_outputs(law):
