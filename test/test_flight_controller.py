@@ -18,7 +18,7 @@ import threading
 
 import numpy as np
 
-from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_STATE
+from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_STATE, qualified
 from insect_sim.graph.launcher import Launcher, hover_graph, ros_param
 
 SPW = 32
@@ -80,11 +80,11 @@ def test_controlled_graph_is_deterministic_and_equals_the_in_process_closed_loop
     for i in range(2):
         assert results[i].exit_code == 0, results[i].message
     # determinism: the same bytes on the lock-step topic and the control topic
-    for topic in (TOPIC_STATE, TOPIC_CONTROL):
+    for topic in (qualified(TOPIC_STATE), qualified(TOPIC_CONTROL)):
         first, second = (_payloads(p, topic) for p in paths)
         assert first == second, topic
-    states = _messages(paths[0], TOPIC_STATE)
-    controls = _messages(paths[0], TOPIC_CONTROL)
+    states = _messages(paths[0], qualified(TOPIC_STATE))
+    controls = _messages(paths[0], qualified(TOPIC_CONTROL))
     assert [m.step_index for m in states] == list(range(WINGBEATS * SPW + 1))
     # the zero control of wingbeat 0, then one per wingbeat from the state at its start
     assert [m.wingbeat_index for m in controls] == list(range(WINGBEATS + 2))

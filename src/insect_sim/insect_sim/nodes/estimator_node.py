@@ -1,10 +1,10 @@
 """Stability estimator node: identifies A online from the body-state stream and the disturbance
 events, and publishes the eigenmodes whenever the estimate updates (once per wingbeat after
-enough data) on ``/insect/stability/identified``, with the fit quality and a converged flag.
+enough data) on ``stability/identified``, with the fit quality and a converged flag.
 A body state with status "diverged" (the dynamics node's last, when the run diverged) ends
 the estimate: the last report is republished with ``converged`` false, and no later one is
 converged. The derivative-based A and its modes (trim -> derivative series -> Eq. 28, the same library
-code as ``insect-hover analyze``) go to ``/insect/stability/derivatives`` (latched).
+code as ``insect-hover analyze``) go to ``stability/derivatives`` (latched; relative names, in the node's namespace).
 
 A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
 :func:`insect_stability.linear_model.analyse_matrix`.
@@ -22,7 +22,7 @@ from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
-from insect_sim.graph.contract import (LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
                                        TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.endpoints import LateSubscription
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
@@ -64,7 +64,8 @@ def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, s
 
 class EstimatorNode(Node):
     def __init__(self, **kwargs):
-        super().__init__("stability_estimator", **kwargs)
+        # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
+        super().__init__("stability_estimator", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         insect_name = declare_insect(self)
         spw = declare_steps_per_wingbeat(self)
         method = self.declare_parameter("method", DEFAULT_METHOD, ParameterDescriptor(

@@ -60,8 +60,7 @@ class FlightControllerNode(Node):
         dither_seed = self.declare_parameter("dither_seed", 0, ParameterDescriptor(
             description="seed of the dither's signs", read_only=True,
             integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)])).value
-        with parameter_value("required_subscribers"):
-            self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
+        self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
         with parameter_value("design", ControlLawError):
             if design not in DESIGNS:
                 raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
@@ -100,7 +99,7 @@ class FlightControllerNode(Node):
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if not self._started:
-            for why in wait_for_named_subscribers(self, {TOPIC_CONTROL: self._pub}, self._required, 30.0):
+            for why in wait_for_named_subscribers(self, [self._pub], self._required, 30.0):
                 self.get_logger().error(f"not matched: {why}")
             for out in startup_outputs(self._law):
                 self._publish(out, t)
