@@ -30,7 +30,8 @@ VENV_BIN = Path(sys.executable).parent
 HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
 HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
 SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
-NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'flight_controller')
+NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'visualizer_node',
+         'flight_controller')
 
 
 # ------------------------------------------------------------------ insect files
@@ -155,7 +156,23 @@ def sample_bag_with_nan(path: Path) -> Path:
     return path
 
 
+def sample_bag_without(path: Path, type_name: str) -> Path:
+    """The shipped sample bag without its topics of one message type."""
+    from insect_sim.recording.bag_io import BagWriter, open_bag
+    source = open_bag(SAMPLE_BAG)
+    kept = {t for t, info in source.topics.items() if info.type_name != type_name}
+    assert kept != set(source.topics)
+    with BagWriter(path) as writer:
+        for topic in sorted(kept):
+            info = source.topics[topic]
+            writer.add_topic(topic, info.type_name, info.definition, info.qos_yaml)
+        for message in source.messages(kept):
+            writer.write(message.topic, message.data, message.log_time_ns, message.publish_time_ns)
+    return path
+
+
 BAGS: dict[str, Callable[[Path], Path]] = {
+    'no_state.mcap': lambda p: sample_bag_without(p, 'insect_msgs/msg/BodyState'),
     'renamed.mcap': lambda p: _write_bag(p, definition=renamed_field_definition()),
     'broken_schema.mcap': lambda p: _write_bag(p, definition=broken_schema_definition()),
     'truncated_cdr.mcap': lambda p: _write_bag(
@@ -284,6 +301,18 @@ for cmd in ('simulate', 'identify'):
     add(f'{cmd}-inflow-k', (cmd, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor')
     add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
                                      'hoverfly'), r"--inflow: .*paper's derivatives as they are")
+
+# --inflow / --aero of the bus graph (launch, demo): the same checks, before any process or file
+for cmd, base in (('launch', ('launch', '--no-estimator', '--quiet')), ('demo', ('demo', '--out', '{tmp}/d'))):
+    keep = {'not_written': ('d',)} if cmd == 'demo' else {}
+    add(f'{cmd}-inflow-local', (*base, '--inflow', 'local'), r"--inflow: .*takes none or uniform", **keep)
+    add(f'{cmd}-inflow-unknown', (*base, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'", **keep)
+    add(f'{cmd}-inflow-k', (*base, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor', **keep)
+    add(f'{cmd}-inflow-with-paper', (*base, '--inflow', 'uniform', '--aero', 'paper_derivatives'),
+        r"--inflow: .*paper's derivatives as they are", **keep)
+    add(f'{cmd}-aero-unknown', (*base, '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'", **keep)
+    add(f'{cmd}-aero-not-paper-insect', (*base, '--aero', 'paper_derivatives', '--insect', 'bumblebee'),
+        r"--aero paper_derivatives: the paper has no Table 3 for 'bumblebee'", **keep)
 
 # -- a plausible insect for which no trim exists (5.5 times the hoverfly's mass)
 HEAVY = t1('mass_mg', '150')
@@ -491,6 +520,39 @@ add('recover-dest-missing-dir', ('recover-bag', str(SAMPLE_BAG), '{tmp}/nodir/fi
 add('recover-dest-existing', ('recover-bag', str(SAMPLE_BAG), '{tmp}/old.mcap'),
     r'{tmp}/old\.mcap: exists', existing=('old.mcap',))
 
+# -- render (a bag with markers and a window outside it: test/test_visualization.py)
+RENDER = ('render',)
+GIF = ('--out', '{tmp}/h.gif')
+add('render-missing-bag', (*RENDER, '{tmp}/missing.mcap', *GIF), r'{tmp}/missing\.mcap: no such file',
+    not_written=('h.gif',))
+add('render-not-mcap', (*RENDER, '{yaml}', *GIF), rf'{YAML_FILE}: not an MCAP file', 'not a bag\n',
+    not_written=('h.gif',))
+add('render-no-out', (*RENDER, str(SAMPLE_BAG)), r'the following arguments are required: --out')
+add('render-bad-extension', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/h.png'),
+    r"--out {tmp}/h\.png: the extension must be \.gif or \.mp4, not '\.png'", not_written=('h.png',))
+add('render-no-extension', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/h'),
+    r"--out {tmp}/h: the extension must be \.gif or \.mp4, not '\(none\)'", not_written=('h',))
+add('render-out-existing', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/old.gif'),
+    r'--out {tmp}/old\.gif: exists \(use --force to replace it\)', existing=('old.gif',))
+add('render-out-missing-dir', (*RENDER, str(SAMPLE_BAG), '--out', '{tmp}/nodir/h.gif'),
+    r'--out {tmp}/nodir/h\.gif: directory {tmp}/nodir does not exist', not_written=('nodir',))
+add('render-no-state-topic', (*RENDER, '{tmp}/no_state.mcap', *GIF),
+    r'{tmp}/no_state\.mcap: no insect_msgs/msg/BodyState topic in the bag; its topics are: /clock',
+    files=('no_state.mcap',), not_written=('h.gif',))
+add('render-unknown-state-topic', (*RENDER, str(SAMPLE_BAG), *GIF, '--state-topic', '/nope'),
+    r"no topic '/nope' in the bag", not_written=('h.gif',))
+add('render-no-markers', (*RENDER, str(SAMPLE_BAG), *GIF),
+    r'hoverfly_seg10\.mcap: no visualization_msgs/msg/MarkerArray \(the body and wing markers of the '
+    r'visualizer node\) topic in the bag', not_written=('h.gif',))
+add('render-wingbeats-0', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', '0'), r'--wingbeats: .*positive')
+add('render-wingbeats-nan', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', 'nan'), r'--wingbeats: .*finite')
+add('render-start-negative', (*RENDER, str(SAMPLE_BAG), *GIF, '--start-wingbeat', '-1'),
+    r'--start-wingbeat: must be at least 0')
+add('render-start-text', (*RENDER, str(SAMPLE_BAG), *GIF, '--start-wingbeat', 'abc'),
+    r"--start-wingbeat: not a number: 'abc'")
+add('render-fps-0', (*RENDER, str(SAMPLE_BAG), *GIF, '--fps', '0'), r'--fps: must be at least 1')
+add('render-fps-100', (*RENDER, str(SAMPLE_BAG), *GIF, '--fps', '100'), r'--fps: must be at most 60')
+
 # -- bench
 add('bench-dynamics-wingbeats-nan', ('bench', 'dynamics', '--wingbeats', 'nan'), r'--wingbeats: .*finite')
 add('bench-dynamics-wingbeats-0', ('bench', 'dynamics', '--wingbeats', '0'), r'--wingbeats: .*positive')
@@ -552,7 +614,25 @@ add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*posit
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
-for node in ('kinematics_node', 'dynamics_node'):
+# the load-model parameters (graph/sim_setup.py): inflow on every node, aero on those that run the loads
+for node in NODES:
+    add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
+        r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
+        how='node')
+    add(f'node-{node}-inflow-k', (node, '--ros-args', '-p', 'inflow:=uniform:9'),
+        r"ERROR.*parameter inflow: inflow 'uniform:9': induced_power_factor must be in \[0\.5, 3\]", how='node')
+    add(f'node-{node}-inflow-number', (node, '--ros-args', '-p', 'inflow:=1.5'),
+        r'ERROR.*parameter inflow: ', how='node')
+for node in ('dynamics_node', 'aero_node', 'estimator_node'):
+    add(f'node-{node}-aero-unknown', (node, '--ros-args', '-p', 'aero:=cfd'),
+        r"ERROR.*parameter aero: unknown aero model 'cfd'", how='node')
+    add(f'node-{node}-aero-not-paper-insect', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                               '-p', 'insect:=bumblebee'),
+        r"ERROR.*parameter aero: paper_derivatives: the paper has no Table 3 for 'bumblebee'", how='node')
+    add(f'node-{node}-aero-with-inflow', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
+                                          '-p', 'inflow:=uniform'),
+        r"ERROR.*parameter inflow: .*paper_derivatives takes the paper's derivatives as they are", how='node')
+for node in ('kinematics_node', 'dynamics_node', 'aero_node'):
     add(f'node-{node}-steps-4', (node, '--ros-args', '-p', 'steps_per_wingbeat:=4'),
         r'ERROR.*parameter steps_per_wingbeat: ', how='node')
     add(f'node-{node}-load-mode', (node, '--ros-args', '-p', 'load_mode:=bogus'),
@@ -569,6 +649,8 @@ add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 
     r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
 add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
+add('executable-aero-inflow-local', ('aero_node', '--ros-args', '-p', 'inflow:=local'),
+    r"ERROR.*parameter inflow: inflow 'local'", how='executable')
 add('node-dynamics-script-not-json', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=nojson'),
     r'ERROR.*parameter disturbance_script: disturbance_script is not valid JSON', how='node')
 add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=[{'),

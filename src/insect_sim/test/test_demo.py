@@ -33,7 +33,8 @@ def test_demo_end_to_end(tmp_path, ros_env):
     assert live and "IDENTICAL" in live[0], live
     assert "paper Table 4" in report and "Table 5" in report
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
-    assert len(images) == 8
+    assert len(images) == 9
+    assert "hover.gif" in images           # the run drawn from the bag (insect-hover render)
     assert (out / "closed_loop" / "responses.png").is_file()
     for image in images:
         path = out / image

@@ -43,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ROS namespace of the graph's topics and services (default %(default)s); outside "
                              "the default the graph has its own clock NS/clock and tf frames NS/...: several "
                              "graphs run side by side on one domain")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help="induced velocity of trim, loads and the estimator's reference: none (default) or "
+                             "uniform[:K] (as simulate|identify --inflow)")
+    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
+                        help="load model: blade_element (default) or paper_derivatives (the paper's Table 3 "
+                             "derivatives about the blade-element periodic loads; paper insects only)")
     parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
     parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
@@ -74,7 +80,17 @@ def _check(args) -> dict:
     the flight controller's parameters (:func:`controller_options`)."""
     from insect_aero.insects import load_insect
     from insect_stability.trim import TrimError, solve_trim
-    trim = solve_trim(load_insect(args.insect))
+
+    from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
+    try:
+        check_aero(args.aero, args.insect)
+    except ValueError as error:
+        raise UsageError(f"--aero {error}") from None
+    try:
+        inflow = simulation_inflow(args.inflow, args.aero)
+    except ValueError as error:
+        raise UsageError(f"--inflow: {error}") from None
+    trim = solve_trim(load_insect(args.insect), inflow=inflow)
     if not trim.success:     # every node would fail on it
         raise TrimError(f"{args.insect}: {trim.message}")
     if not 0 < args.amplitude <= 0.05:
@@ -196,8 +212,9 @@ class Progress:
 
 
 def _summary(progress: Progress | None, result_message: str, code: int, args) -> dict:
-    out = {"insect": args.insect, "namespace": args.namespace, "exit_code": code, "message": result_message,
-           "record": args.record, "diverged": code == 5, "controller": args.controller}
+    out = {"insect": args.insect, "namespace": args.namespace, "inflow": args.inflow, "aero": args.aero,
+           "exit_code": code, "message": result_message, "record": args.record,
+           "diverged": code == 5, "controller": args.controller}
     if progress is not None and progress.latest is not None:
         rep = progress.latest
         out["identified"] = {"converged": bool(rep.converged), "fit_quality": rep.fit_quality,
@@ -218,7 +235,9 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     from insect_sim.nodes.flight_controller_node import FlightControllerNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
 
-    sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat)]
+    sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat),
+           Parameter("inflow", value=args.inflow)]
+    model = [*sim, Parameter("aero", value=args.aero)]
     controlled = args.controller != "off"
     control = [Parameter(k, value=v) for k, v in options.items()]
 
@@ -228,14 +247,14 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     def make():
         nodes = []
         if controlled:
-            nodes.append(FlightControllerNode(parameter_overrides=[*sim, Parameter("design", value=args.controller),
+            nodes.append(FlightControllerNode(parameter_overrides=[*sim[:2], Parameter("design", value=args.controller),
                                                                    *control], **graph))
         nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True),
                                                       Parameter("controlled", value=controlled)], **graph),
-                  AeroNode(parameter_overrides=sim[:1], **graph)]
+                  AeroNode(parameter_overrides=model, **graph)]
         if not args.no_estimator:
-            nodes.append(EstimatorNode(parameter_overrides=sim, **graph))
-        dyn = [*sim, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
+            nodes.append(EstimatorNode(parameter_overrides=model, **graph))
+        dyn = [*model, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
                Parameter("min_state_subscribers", value=1 + int(not args.no_estimator) + int(controlled)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]
         nodes.append(DynamicsNode(parameter_overrides=dyn, **graph))
@@ -257,8 +276,8 @@ def run(args: argparse.Namespace) -> int:
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
                         overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME, namespace=args.namespace, controller=args.controller,
-                        controller_options=options)
+                        clock_monitor=MONITOR_NODE_NAME, namespace=args.namespace, inflow=args.inflow,
+                        aero=args.aero, controller=args.controller, controller_options=options)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True), args.namespace)

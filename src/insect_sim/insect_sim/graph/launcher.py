@@ -341,7 +341,7 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
 def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | None = None) -> list[str]:
     """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics
     (``clock_monitor``: a progress monitor on /clock that must see the run from step 0)."""
-    from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
+    from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_MARKERS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
     readers = {TOPIC_STATE: ["aero"], TOPIC_CLOCK: ["wing_kinematics"], TOPIC_EVENTS: [], TOPIC_ODOM: [],
                TOPIC_TF: []}
     if estimator:
@@ -352,6 +352,8 @@ def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | No
             names.append(RECORDER_NODE_NAME)
     if clock_monitor:
         readers[TOPIC_CLOCK].append(clock_monitor)
+    if record:      # the visualizer's latched markers: in the bag before the run can end
+        readers[TOPIC_MARKERS] = [RECORDER_NODE_NAME]
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
 
 
@@ -360,7 +362,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
                 reset_on_divergence: bool = False, clock_monitor: str | None = None,
-                namespace: str = DEFAULT_NAMESPACE, controller: str = "off",
+                namespace: str = DEFAULT_NAMESPACE, inflow: str = "none",
+                aero: str = "blade_element", controller: str = "off",
                 controller_options: dict | None = None) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder), every
     node in ``namespace`` (a checked one, :func:`insect_sim.graph.contract.check_namespace`) with
@@ -369,8 +372,10 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     e.g. {"delay_wingbeats": 2}).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
-    dynamics node waits for before step 0, e.g. a test or a user's monitor."""
-    sim = {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "load_mode": load_mode}
+    dynamics node waits for before step 0, e.g. a test or a user's monitor. ``inflow`` and
+    ``aero``: the load model (graph/sim_setup.py), given to every node that needs it."""
+    sim = {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "load_mode": load_mode, "inflow": inflow}
+    model = {"inflow": inflow, "aero": aero}
     rec = 1 if record else 0
     specs = []
     if record:
@@ -378,7 +383,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                                            *(("--overwrite",) if overwrite else ()), "--namespace", namespace,
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}",
                                            "-r", f"__ns:={namespace}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE, TOPIC_WRENCH
+    from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_STATE, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
     controlled = controller != "off"
     if controlled:
@@ -394,20 +399,25 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                                              "use_sim_time": True, "required_subscribers": [
             f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]}, namespace=namespace)))
     specs.append(NodeSpec("aero", node_command(
-        "insect_sim.nodes.aero_node", {"insect": insect, "min_subscribers": 1 + rec, "required_subscribers": [
+        "insect_sim.nodes.aero_node", {**sim, **model, "min_subscribers": 1 + rec, "required_subscribers": [
             f"{TOPIC_WRENCH}={n}" for n in ["dynamics", *recorder]] + [f"{TOPIC_LOADS}={n}" for n in recorder]},
         namespace=namespace)))
     if estimator:
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_sim.nodes.estimator_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method},
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method, **model},
             namespace=namespace)))
-    dyn = {**sim, "max_steps": max_steps,
+    specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
+                                                     namespace=namespace)))
+    dyn = {**sim, **model, "max_steps": max_steps,
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers + int(controlled),
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
            "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor)
            + ([f"{TOPIC_STATE}=flight_controller"] if controlled else []),
+           # the publishers of the graph, the visualizer's (latched, once) among them
+           "required_publishers": [f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics",
+                                   f"{TOPIC_MARKERS}=visualizer"],
            "reset_on_divergence": reset_on_divergence}
     if step_timeout_s is not None:          # else the node's default
         dyn["step_timeout_s"] = step_timeout_s

@@ -41,7 +41,8 @@ class KinematicsNode(Node):
     def __init__(self, **kwargs):
         # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
         super().__init__("wing_kinematics", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
-        self.setup = declare_simulation_parameters(self)
+        # the trim kinematics (of the inflow model); the loads are the aero node's
+        self.setup = declare_simulation_parameters(self, loads=False)
         self._lead = self.declare_parameter(
             "lead_steps", 2, ParameterDescriptor(
                 description="steps published ahead of /clock (pipelining; values are unaffected)",
