@@ -614,8 +614,9 @@ add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*posit
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
-# the load-model parameters (graph/sim_setup.py): inflow on every node, aero on those that run the loads
-for node in NODES:
+# the load-model parameters (graph/sim_setup.py): inflow on every simulation node, aero on those that
+# run the loads (the flight controller has no load model: its design is docs/control.md's, no inflow)
+for node in (n for n in NODES if n != 'flight_controller'):
     add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
         r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
         how='node')
