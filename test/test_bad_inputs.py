@@ -30,7 +30,8 @@ VENV_BIN = Path(sys.executable).parent
 HOVERFLY = REPO / 'src/insect_aero/insect_aero/data/insects/hoverfly.yaml'
 HOVERFLY_TEXT = HOVERFLY.read_text(encoding='utf-8')
 SAMPLE_BAG = REPO / 'bags/hoverfly_seg10.mcap'
-NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'visualizer_node')
+NODES = ('kinematics_node', 'dynamics_node', 'aero_node', 'estimator_node', 'visualizer_node',
+         'flight_controller')
 
 
 # ------------------------------------------------------------------ insect files
@@ -399,6 +400,22 @@ add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--rec
 add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
     r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
 add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('launch-controller-bogus', (*LAUNCH, '--controller', 'pid'), r"--controller: invalid choice: 'pid'")
+for value, reason in (('0', 'at least 1'), ('9', 'at most 8'), ('x', 'not an integer')):
+    add(f'launch-controller-delay-{value}', (*LAUNCH, '--controller', 'paper', '--controller-delay', value),
+        rf'--controller-delay: .*{reason}')
+for value, reason in (('0', 'positive'), ('nan', 'finite'), ('-1', 'positive')):
+    add(f'launch-input-weight-scale-{value}', (*LAUNCH, '--controller', 'lqr', '--input-weight-scale', value),
+        rf'--input-weight-scale: .*{reason}')
+add('launch-input-limit-25', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '25'),
+    r'--input-limit-deg: the input limit must be > 0 and <= 20 deg, got 25 deg')
+add('launch-input-limit-0', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '0'),
+    r'--input-limit-deg: .*positive')
+for value, reason in (('3', r'the dither must be >= 0 and <= 2 deg, got 3 deg'), ('-1', 'the dither must be'),
+                      ('nan', 'must be finite'), ('x', 'not a number')):
+    add(f'launch-dither-{value}', (*LAUNCH, '--controller', 'paper', '--dither-deg', value), rf'--dither-deg: .*{reason}')
+add('launch-controller-options-without-controller', (*LAUNCH, '--controller-delay', '2'),
+    r'--controller-delay: needs --controller paper or lqr')
 for value, reason in (('/h f', 'only letters'), ('/', 'root namespace'), ('/hf/', 'trailing'),
                       ('/2hf', 'must not start with a digit'), ('a//b', 'empty name')):
     add(f'launch-namespace-{value}', (*LAUNCH, '--namespace', value),
@@ -597,9 +614,10 @@ add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*posit
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
-# the load-model parameters (graph/sim_setup.py): inflow on every node of the lock-step (the
-# visualizer draws the geometry only and declares no load model), aero on those that run the loads
-for node in (n for n in NODES if n != 'visualizer_node'):
+# the load-model parameters (graph/sim_setup.py): inflow on every node of the lock-step, aero on
+# those that run the loads (the visualizer draws the geometry only and the flight controller's
+# design is docs/control.md's: neither declares a load model)
+for node in (n for n in NODES if n not in ('visualizer_node', 'flight_controller')):
     add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
         r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
         how='node')
@@ -654,6 +672,21 @@ add('node-estimator-method', ('estimator_node', '--ros-args', '-p', 'method:=bog
     r"ERROR.*parameter method: 'bogus'", how='node')
 add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
+add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', 'controlled:=maybe'),
+    r'ERROR.*parameter controlled: ', how='node')
+FC = ('flight_controller', '--ros-args', '-p')
+for param, value, reason in (
+        ('design', 'pid', r"'pid' is not one of paper, lqr"),
+        ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
+        ('input_weight_scale', '0.0', ''), ('input_weight_scale', '.nan', ''),
+        ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
+        ('input_limit_deg', '.nan', ''), ('steps_per_wingbeat', '4', ''),
+        ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', ''),
+        ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE")):
+    add(f'node-flight-controller-{param}-{value}', (*FC, f'{param}:={value}'), rf'ERROR.*parameter {param}: {reason}',
+        how='node')
+add('executable-flight-controller-design', (*FC, 'design:=pid'), r"ERROR.*parameter design: 'pid'",
+    how='executable')
 
 
 # ------------------------------------------------------------------ running a case

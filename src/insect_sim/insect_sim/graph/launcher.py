@@ -363,10 +363,13 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
                 reset_on_divergence: bool = False, clock_monitor: str | None = None,
                 namespace: str = DEFAULT_NAMESPACE, inflow: str = "none",
-                aero: str = "blade_element") -> list[NodeSpec]:
+                aero: str = "blade_element", controller: str = "off",
+                controller_options: dict | None = None) -> list[NodeSpec]:
     """Node specs of the graph: kinematics, aero, dynamics, estimator (and the recorder), every
     node in ``namespace`` (a checked one, :func:`insect_sim.graph.contract.check_namespace`) with
-    the graph's clock and frame prefix; the recorder records that namespace.
+    the graph's clock and frame prefix; the recorder records that namespace. With ``controller``
+    "paper" or "lqr" also the flight controller (its other parameters in ``controller_options``,
+    e.g. {"delay_wingbeats": 2}).
 
     ``extra_state_subscribers``: further subscribers of the body state (and events) that the
     dynamics node waits for before step 0, e.g. a test or a user's monitor. ``inflow`` and
@@ -380,10 +383,19 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                                            *(("--overwrite",) if overwrite else ()), "--namespace", namespace,
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}",
                                            "-r", f"__ns:={namespace}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_WRENCH
+    from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_STATE, TOPIC_WRENCH
     recorder = [RECORDER_NODE_NAME] if record else []
+    controlled = controller != "off"
+    if controlled:
+        specs.append(NodeSpec("flight_controller", node_command(
+            "insect_sim.nodes.flight_controller_node",
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "design": controller,
+             **(controller_options or {}),
+             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", *recorder]]},
+            namespace=namespace)))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
+                                             **({"controlled": True} if controlled else {}),
                                              "use_sim_time": True, "required_subscribers": [
             f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]}, namespace=namespace)))
     specs.append(NodeSpec("aero", node_command(
@@ -398,10 +410,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
                                                      namespace=namespace)))
     dyn = {**sim, **model, "max_steps": max_steps,
-           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
+           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers + int(controlled),
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
-           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor),
+           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor)
+           + ([f"{TOPIC_STATE}=flight_controller"] if controlled else []),
            # the publishers of the graph, the visualizer's (latched, once) among them
            "required_publishers": [f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics",
                                    f"{TOPIC_MARKERS}=visualizer"],
