@@ -128,3 +128,17 @@ def namespace(text: str) -> str:
         return check_namespace(text)
     except ValueError as error:
         raise argparse.ArgumentTypeError(f'not a graph namespace: {error}') from None
+
+
+def add_load_model_arguments(parser, inflow_effect: str, aero_note: str = "") -> None:
+    """``--inflow none|uniform[:K]`` and ``--aero`` of the wingbeat-resolved commands (simulate,
+    identify, launch, demo): one definition, the choices from insect_sim.dynamics.paper_loads;
+    checked by the command before it runs (paper_loads.check_aero, simulation_inflow)."""
+    from insect_sim.dynamics.paper_loads import AERO_MODELS
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
+                        help=f"induced velocity of {inflow_effect}: none (default) or uniform[:K] "
+                             "(quasi-steady in the body state; local is not available here)")
+    parser.add_argument("--aero", choices=AERO_MODELS, default="blade_element",
+                        help="load model: blade_element (default) or paper_derivatives (blade-element "
+                             "periodic loads + the paper's Table 3 derivatives times the deviation; "
+                             f"paper insects only{aero_note})")

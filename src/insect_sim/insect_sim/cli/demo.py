@@ -36,11 +36,8 @@ from pathlib import Path
 
 from insect_sim.graph.contract import DEFAULT_NAMESPACE
 
-from .arguments import STEPS_PER_WINGBEAT, check_output_dir, int_range, namespace, positive_float
+from .arguments import STEPS_PER_WINGBEAT, add_load_model_arguments, check_output_dir, int_range, namespace, positive_float
 from .render import report_animation
-
-#: the load models of the bus run (insect_sim.dynamics.paper_loads.AERO_MODELS)
-AERO_CHOICES = ("blade_element", "paper_derivatives")
 
 #: the files of a run in DIR (an earlier run's are not replaced without --force)
 OUTPUT_FILES = ("report.md", "run.mcap", "analysis.json", "analysis.md")
@@ -73,11 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--namespace", type=namespace, default=DEFAULT_NAMESPACE, metavar="NS",
                         help="ROS namespace of the bus run (default %(default)s; another one runs beside a "
                              "graph already on the domain: `insect-hover launch --namespace`)")
-    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
-                        help="induced velocity of the analysis and the bus run: none (default) or uniform[:K]")
-    parser.add_argument("--aero", choices=AERO_CHOICES, default="blade_element",
-                        help="load model of the bus run: blade_element (default) or paper_derivatives (the paper's "
-                             "Table 3 derivatives about the blade-element periodic loads; paper insects only)")
+    add_load_model_arguments(parser, "the analysis and the bus run")
 
 
 def _say(text: str) -> None:

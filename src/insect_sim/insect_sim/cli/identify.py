@@ -18,7 +18,7 @@ from insect_aero.insects import BUILTIN_INSECTS, PAPER_INSECTS, InsectParameterE
 
 from insect_stability.reporting.formatting import json_pair
 
-from .arguments import STEPS_PER_WINGBEAT, positive_float
+from .arguments import STEPS_PER_WINGBEAT, add_load_model_arguments, positive_float
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,13 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheme", choices=("coupled", "rk4"), default="coupled")
     parser.add_argument("--wingbeats", type=positive_float, default=None,
                         help="length of each response (default: chosen per insect, 10-60)")
-    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
-                        help="induced velocity of trim, derivatives and the simulated loads: none (default) or "
-                             "uniform[:K] (quasi-steady in the body state; local is not available here)")
-    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
-                        help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
-                             "the paper's Table 3 derivatives times the deviation; paper insects only, default "
-                             "the four of them)")
+    add_load_model_arguments(parser, "trim, derivatives and the simulated loads", "; default the four of them")
     parser.add_argument("--json", action="store_true", help="JSON on stdout")
 
 

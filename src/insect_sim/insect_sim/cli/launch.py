@@ -19,8 +19,8 @@ import sys
 import threading
 import time
 
-from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, check_output_file, finite_float, int_range, namespace,
-                                      positive_float)
+from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
+                                      finite_float, int_range, namespace, positive_float)
 from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
 from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
 
@@ -43,12 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ROS namespace of the graph's topics and services (default %(default)s); outside "
                              "the default the graph has its own clock NS/clock and tf frames NS/...: several "
                              "graphs run side by side on one domain")
-    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
-                        help="induced velocity of trim, loads and the estimator's reference: none (default) or "
-                             "uniform[:K] (as simulate|identify --inflow)")
-    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
-                        help="load model: blade_element (default) or paper_derivatives (the paper's Table 3 "
-                             "derivatives about the blade-element periodic loads; paper insects only)")
+    add_load_model_arguments(parser, "trim, loads and the estimator's reference")
     parser.add_argument("--no-disturbances", action="store_true", help="no scripted disturbances")
     parser.add_argument("--no-estimator", action="store_true", help="do not start the estimator node")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")

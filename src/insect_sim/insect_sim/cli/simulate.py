@@ -15,7 +15,7 @@ import numpy as np
 
 from insect_aero.insects import PAPER_INSECTS, InsectParameterError, load_insect
 
-from .arguments import STEPS_PER_WINGBEAT, check_output_file, positive_float
+from .arguments import STEPS_PER_WINGBEAT, add_load_model_arguments, check_output_file, positive_float
 
 SCHEMES = ("coupled", "rk4", "adaptive")
 
@@ -34,12 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="coupled scheme: kinematics sample time of the held loads (default midpoint)")
     parser.add_argument("--out", help="write the trajectory as CSV here (checked before the run)")
     parser.add_argument("--force", action="store_true", help="replace an existing --out file")
-    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
-                        help="induced velocity of trim, derivatives and the simulated loads: none (default) or "
-                             "uniform[:K] (quasi-steady in the body state; local is not available here)")
-    parser.add_argument("--aero", choices=("blade_element", "paper_derivatives"), default="blade_element",
-                        help="loads: blade_element (default) or paper_derivatives (blade-element periodic loads + "
-                             "the paper's Table 3 derivatives times the deviation; built-in paper insects only)")
+    add_load_model_arguments(parser, "trim, derivatives and the simulated loads")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
