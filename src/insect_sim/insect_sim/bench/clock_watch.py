@@ -33,10 +33,11 @@ class ClockWatch:
         from rosgraph_msgs.msg import Clock
 
         from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK
-        from insect_sim.graph.endpoints import LateSubscription
         node = rclpy.create_node('bench_clock_watch', context=context)
-        # created once /clock has a publisher, so that no early /clock is lost (graph/endpoints.py)
-        self._subscription = LateSubscription(node, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
+        # subscribed at once (a LateSubscription here, created from a timer while spin_once ran
+        # an EventsExecutor, was in some runs never dispatched: no /clock seen at all); the first
+        # /clock messages may be missed (graph/endpoints.py), which the timing does not need
+        self._subscription = node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
         return node
 
     def _spin(self) -> None:
