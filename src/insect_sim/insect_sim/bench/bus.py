@@ -29,8 +29,12 @@ def bus_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> tup
         result = Launcher(specs, echo=lambda line: None).run(timeout_s=600)
     finally:
         watch.stop()
-    if result.exit_code != 0 or watch.count < 2:
+    if result.exit_code != 0:
         raise RuntimeError(f"bus run failed: {result.message}")
+    if watch.count < 2:
+        raise RuntimeError(f"the run completed but this process's /clock watcher saw {watch.count} "
+                           "of its messages, so it cannot be timed (seen now and then, not understood: "
+                           "docs/node_graph.md); run the benchmark again")
     return (watch.count - 1) / watch.seconds, watch.seconds
 
 
