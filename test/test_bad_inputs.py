@@ -687,6 +687,18 @@ for param, value, reason in (
         how='node')
 add('executable-flight-controller-design', (*FC, 'design:=pid'), r"ERROR.*parameter design: 'pid'",
     how='executable')
+# the estimator told the control law (controlled): the flight controller's law parameters
+add('node-estimator-controlled-text', ('estimator_node', '--ros-args', '-p', 'controlled:=maybe'),
+    r'ERROR.*parameter controlled: ', how='node')
+EST_LAW = ('estimator_node', '--ros-args', '-p', 'controlled:=true', '-p')
+for param, value, reason in (
+        ('design', 'pid', r"'pid' is not one of paper, lqr"),
+        ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
+        ('input_weight_scale', '0.0', ''), ('input_weight_scale', '.nan', ''),
+        ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
+        ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', '')):
+    add(f'node-estimator-controlled-{param}-{value}', (*EST_LAW, f'{param}:={value}'),
+        rf'ERROR.*parameter {param}: {reason}', how='node')
 
 
 # ------------------------------------------------------------------ running a case

@@ -19,7 +19,7 @@ import pytest
 PACKAGE = 'insect_msgs'
 EXPECTED_MESSAGES = {
     'AeroLoads', 'BodyState', 'DisturbanceEvent', 'Eigenmode', 'LoadComponents',
-    'FlightControl', 'StabilityReport', 'WingKinematics', 'WingLoads', 'WingState',
+    'ClosedLoopReport', 'FlightControl', 'StabilityReport', 'WingKinematics', 'WingLoads', 'WingState',
 }
 SERVICE = '/roundtrip/inject_disturbance'
 TIMEOUT_S = 600.0     # a hang guard, never a speed requirement

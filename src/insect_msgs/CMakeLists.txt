@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Eigenmode.msg"
   "msg/StabilityReport.msg"
   "msg/FlightControl.msg"
+  "msg/ClosedLoopReport.msg"
   "srv/InjectDisturbance.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )

@@ -43,6 +43,7 @@
     convergence_tolerance: 0.01
     min_events: 4
     identification_range_nd: 0.02
+    controlled: false          # true (with a flight controller): the closed loop, with its law parameters (docs/node_graph.md)
 /**/flight_controller:        # ros2 run insect_sim flight_controller (with wing_kinematics controlled: true)
   ros__parameters:
     design: paper

@@ -126,3 +126,114 @@ def identify_closed_loop(x: np.ndarray, u: np.ndarray, law: ControlLaw, skip=())
     return ClosedLoopIdentification(phi, gamma, gamma_prev, np.real(logm(phi)) / period, a_open,
                                     None if a_open is None else np.linalg.eigvals(a_open), closed, matched,
                                     design, rel, r2, rank, rel_res, n)
+
+
+# ---------------------------------------------------------------------------- online
+#: the convergence defaults of :class:`OnlineClosedLoop` (as the open-loop estimator's)
+DEFAULT_WINDOW = 5
+DEFAULT_MAX_RELATIVE_RESIDUAL = 0.05
+
+
+@dataclass(frozen=True)
+class OnlineClosedLoopEstimate:
+    wingbeat: int                          # the fit used the transitions of wingbeats 0 .. wingbeat
+    identification: ClosedLoopIdentification
+    n_events: int                          # disturbances inside the data (transitions left out)
+    converged: bool
+
+
+class _Rows:
+    """An (N, width) float array that grows by one row at a time, amortised O(1) per row."""
+
+    def __init__(self, width: int):
+        self._data = np.zeros((64, width))
+        self._have = np.zeros(64, bool)
+        self.width = width
+
+    def put(self, i: int, row) -> None:
+        if i >= self._data.shape[0]:
+            grow = max(2 * self._data.shape[0], i + 1)
+            self._data = np.vstack([self._data, np.zeros((grow - self._data.shape[0], self.width))])
+            self._have = np.concatenate([self._have, np.zeros(grow - self._have.shape[0], bool)])
+        self._data[i] = row
+        self._have[i] = True
+
+    def has(self, i: int) -> bool:
+        return 0 <= i < self._have.shape[0] and bool(self._have[i])
+
+    def complete(self, n: int) -> bool:
+        """Rows 0 .. n - 1 are all in."""
+        return n <= self._have.shape[0] and bool(np.all(self._have[:n]))
+
+    def first(self, n: int) -> np.ndarray:
+        return self._data[:n]
+
+
+class OnlineClosedLoop:
+    """Closed-loop identification as the data arrive (the estimator node with a controller).
+
+    Stores only what :func:`identify_closed_loop` reads: the stroboscopic deviation x_k (the
+    state at the first step of wingbeat k), the applied inputs u_k of wingbeat k and the
+    wingbeats whose transition holds a disturbance. :meth:`estimate` for wingbeat W is
+    ``identify_closed_loop(x_0..x_W, u_0..u_W, law, skip)`` on exactly those arrays, so an
+    estimate equals the offline identification of the same run's recorded states and controls.
+    Its cost is one least-squares fit of W rows by 4 + 2m (4 + 3m with a dither) columns and a
+    few matrix functions of 4 x 4 to (4(D+1) + mD) x (4(D+1) + mD) matrices: the per-wingbeat
+    samples only, never the steps in between.
+
+    Converged: at least ``min_events`` disturbances in the data, the fit's relative residual
+    below ``max_relative_residual``, and the matched closed-loop eigenvalues of the last
+    ``window`` estimates within ``tolerance`` (relative) of the newest.
+    """
+
+    def __init__(self, law: ControlLaw, steps_per_wingbeat: int, min_events: int = 4, tolerance: float = 0.01,
+                 window: int = DEFAULT_WINDOW, max_relative_residual: float = DEFAULT_MAX_RELATIVE_RESIDUAL):
+        self.law = law
+        self.spw = int(steps_per_wingbeat)
+        self.min_events = int(min_events)
+        self.tolerance = float(tolerance)
+        self.window = int(window)
+        self.max_rel = float(max_relative_residual)
+        self._x = _Rows(4)
+        self._u = _Rows(4)
+        self._skip: set[int] = set()
+        self._history: list[np.ndarray] = []
+
+    def add_state(self, step: int, deviation_nd) -> None:
+        """A body state's deviation; only the first step of a wingbeat is kept."""
+        if step % self.spw == 0:
+            self._x.put(step // self.spw, np.asarray(deviation_nd, float))
+
+    def add_control(self, wingbeat: int, inputs_rad) -> None:
+        """The inputs applied to ``wingbeat`` (dPhi, dphibar, dalpha1, dalpha2), rad."""
+        self._u.put(int(wingbeat), np.asarray(inputs_rad, float))
+
+    def add_event(self, effective_step: int) -> None:
+        """A disturbance applied at ``effective_step`` (before that step's state): the transition
+        of the wingbeat k with k T < t <= (k + 1) T holds it and is left out."""
+        self._skip.add(-(-int(effective_step) // self.spw) - 1)
+
+    def ready(self, wingbeat: int) -> bool:
+        """x_0 .. x_W and u_0 .. u_W are all in."""
+        return self._x.complete(wingbeat + 1) and self._u.complete(wingbeat + 1)
+
+    def estimate(self, wingbeat: int) -> OnlineClosedLoopEstimate | None:
+        """The identification from wingbeats 0 .. ``wingbeat`` (None: not enough data yet)."""
+        w = int(wingbeat)
+        if not self.ready(w):
+            return None
+        skip = sorted(k for k in self._skip if k < w)
+        if not skip:
+            # before the first disturbance the deviations are the orbit's rounding noise
+            return None
+        try:
+            ident = identify_closed_loop(self._x.first(w + 1), self._u.first(w + 1), self.law, skip)
+        except (IdentificationError, np.linalg.LinAlgError, ValueError):
+            return None
+        ev = ident.closed_eigenvalues_uc
+        self._history.append(ev)
+        del self._history[:-self.window]
+        stable = len(self._history) == self.window and all(
+            np.max(match_eigenvalues(ev, old)[1]) < self.tolerance for old in self._history[:-1])
+        converged = bool(stable and ident.relative_residual < self.max_rel and len(skip) >= self.min_events)
+        return OnlineClosedLoopEstimate(w, ident, len(skip), converged)

@@ -28,6 +28,8 @@ TOPIC_TF = "/tf"
 TOPIC_TF_STATIC = "/tf_static"
 TOPIC_IDENTIFIED = "stability/identified"
 TOPIC_DERIVATIVE_MODES = "stability/derivatives"
+#: insect_msgs/ClosedLoopReport: the closed loop identified online (the estimator with a controller)
+TOPIC_CLOSED_LOOP = "stability/closed_loop"
 #: visualization_msgs/MarkerArray of the body and wings (the visualizer node; latched)
 TOPIC_MARKERS = "markers"
 SERVICE_INJECT = "inject_disturbance"

@@ -357,6 +357,10 @@ def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | No
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
 
 
+#: the flight controller's parameters that define its law: the estimator takes them too (controlled)
+ESTIMATOR_LAW_PARAMETERS = ("delay_wingbeats", "input_weight_scale", "input_limit_deg", "dither_deg", "dither_seed")
+
+
 def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEAT, max_steps: int = 0,
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
@@ -391,7 +395,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
             "insect_sim.nodes.flight_controller_node",
             {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "design": controller,
              **(controller_options or {}),
-             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", *recorder]]},
+             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in
+                                      ["wing_kinematics", *recorder, *(["stability_estimator"] if estimator else [])]]},
             namespace=namespace)))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
@@ -405,7 +410,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     if estimator:
         specs.append(NodeSpec("stability_estimator", node_command(
             "insect_sim.nodes.estimator_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method, **model},
+            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method, **model,
+             # told the control law: the controller's own law parameters
+             **({"controlled": True, "design": controller,
+                 **{k: v for k, v in (controller_options or {}).items() if k in ESTIMATOR_LAW_PARAMETERS}}
+                if controlled else {})},
             namespace=namespace)))
     specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
                                                      namespace=namespace)))

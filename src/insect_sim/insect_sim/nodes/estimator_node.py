@@ -8,11 +8,29 @@ code as ``insect-hover analyze``; with ``aero`` paper_derivatives the paper's Ta
 ``inflow`` uniform the derivatives of that inflow model: what ``identify`` compares with) go to
 ``stability/derivatives`` (latched; relative names, in the node's namespace).
 
-A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator` and
+With ``controlled`` (the graph has a flight controller: the launcher sets it with the
+controller's own law parameters) the body state alone does not identify A: the inputs are the
+law's function of the states. The node then also reads the controls on ``flight_control`` and
+publishes, once per wingbeat, the closed loop identified with the inputs known
+(insect_msgs/ClosedLoopReport on ``stability/closed_loop``: the closed-loop matrix and its
+eigenvalues against the design's, and the open-loop A when the law has a dither), the same
+:class:`insect_stability.closed_loop_identification.OnlineClosedLoop` the offline analysis of a
+bag gives; ``stability/identified`` is not published then. Every control received is checked
+against the law built from the parameters (``law_verified``).
+
+A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator`,
+:class:`insect_stability.closed_loop_identification.OnlineClosedLoop` and
 :func:`insect_stability.linear_model.analyse_matrix`.
 """
 
 from __future__ import annotations
+
+import os
+
+# One BLAS thread, set before numpy loads: the fits are 4 x 4 to 2000 x 12, too small to share,
+# and on a loaded machine OpenBLAS's threads waiting for each other made one closed-loop estimate
+# 110-200 ms instead of 2-7 ms (2000-wingbeat bag, docs/node_graph.md "Online identification").
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import math
 import sys
@@ -24,16 +42,18 @@ from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
-from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS,
-                                       TOPIC_IDENTIFIED, TOPIC_STATE)
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_CLOSED_LOOP, TOPIC_CONTROL,
+                                       TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.endpoints import LateSubscription
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
 from insect_sim.graph.sim_setup import declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
 from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
 from insect_sim.dynamics.rigid_body_check import reference_matrix
 from insect_aero.nondim import reference_scales
-from insect_msgs.msg import BodyState, DisturbanceEvent, Eigenmode, StabilityReport
+from insect_msgs.msg import BodyState, ClosedLoopReport, DisturbanceEvent, Eigenmode, FlightControl, StabilityReport
 
+from insect_stability.closed_loop_identification import OnlineClosedLoop, OnlineClosedLoopEstimate
+from insect_stability.control_law import ControlLaw, control_update, initial_memory, startup_outputs
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix
 from insect_stability.online_estimator import (DEFAULT_METHOD, DEFAULT_MIN_EVENTS, DEFAULT_RANGE_ND, DEFAULT_TOLERANCE,
                                              METHODS, OnlineEstimator)
@@ -65,6 +85,82 @@ def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, s
     return msg
 
 
+def declare_control_law(node: Node, insect: str) -> ControlLaw:
+    """The flight controller's law from the same parameters the flight controller takes (names,
+    ranges and defaults of nodes/flight_controller_node.py; the launcher gives both the same
+    values), built by the same :func:`insect_stability.control_law.make_law`."""
+    from insect_stability.analysis import analyse_insect
+    from insect_stability.control_design import DESIGNS
+    from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE,
+                                              MAX_DELAY_WINGBEATS, MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD,
+                                              MIN_DELAY_WINGBEATS, ControlLawError, check_dither, check_input_limit,
+                                              make_law)
+    what = "of the flight controller's law (with controlled)"
+    design = node.declare_parameter("design", "paper", ParameterDescriptor(
+        description=f"design {what}: one of {', '.join(DESIGNS)}", read_only=True)).value
+    delay = node.declare_parameter("delay_wingbeats", 1, ParameterDescriptor(
+        description=f"sensory delay in wingbeats {what}", read_only=True, integer_range=[IntegerRange(
+            from_value=MIN_DELAY_WINGBEATS, to_value=MAX_DELAY_WINGBEATS, step=1)])).value
+    scale = node.declare_parameter("input_weight_scale", DEFAULT_INPUT_WEIGHT_SCALE, ParameterDescriptor(
+        description=f"input weight scale {what}", read_only=True,
+        floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e6, step=0.0)])).value
+    limit_deg = node.declare_parameter("input_limit_deg", math.degrees(DEFAULT_INPUT_LIMIT_RAD), ParameterDescriptor(
+        description=f"input limit (deg) {what}", read_only=True, floating_point_range=[FloatingPointRange(
+            from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
+    dither_deg = node.declare_parameter("dither_deg", 0.0, ParameterDescriptor(
+        description=f"dither (deg) {what}; 0: the open-loop A is not identifiable", read_only=True,
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=math.degrees(MAX_DITHER_RAD),
+                                                 step=0.0)])).value
+    seed = node.declare_parameter("dither_seed", 0, ParameterDescriptor(
+        description=f"dither seed {what}", read_only=True,
+        integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)])).value
+    with parameter_value("design", ControlLawError):
+        if design not in DESIGNS:
+            raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
+    with parameter_value("input_limit_deg", ControlLawError):
+        check_input_limit(math.radians(limit_deg))
+    with parameter_value("dither_deg", ControlLawError):
+        check_dither(math.radians(dither_deg))
+    with parameter_value("insect"):
+        analysis = analyse_insect(insect, with_paper_check=False)
+    with parameter_value("design", ControlLawError):
+        return make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg), seed)
+
+
+NO_DITHER_NOTE = ("no dither: the inputs are the law's function of the states, so the open-loop A is not "
+                  "identifiable from this run (a_absorbed_nd is logm(Phi)/T with the u_{k+1} term absorbed, "
+                  "not A); set the controller's dither_deg for it")
+DITHER_NOTE = "dither {:g} deg: a_open_nd is the plant's A from the four-term fit"
+
+
+def closed_loop_msg(estimate: OnlineClosedLoopEstimate, law: ControlLaw, insect: str, stamp,
+                    law_verified: bool) -> ClosedLoopReport:
+    ident = estimate.identification
+    closed = np.asarray(ident.closed_matrix, float)
+    msg = ClosedLoopReport(
+        insect=insect, design=law.design, delay_wingbeats=law.delay_wingbeats, inputs=list(law.inputs),
+        dither_rad=float(law.dither_rad), law_verified=bool(law_verified), wingbeat_index=estimate.wingbeat,
+        n_transitions=int(ident.n_transitions), n_events=int(estimate.n_events),
+        regressor_rank=int(ident.regressor_rank), relative_residual=float(ident.relative_residual),
+        fit_r2=[float(v) for v in ident.fit_r2], converged=bool(estimate.converged and law_verified),
+        closed_real_uc=[float(v.real) for v in ident.closed_eigenvalues_uc],
+        closed_imag_uc=[float(v.imag) for v in ident.closed_eigenvalues_uc],
+        design_real_uc=[float(v.real) for v in ident.design_eigenvalues_uc],
+        design_imag_uc=[float(v.imag) for v in ident.design_eigenvalues_uc],
+        relative_difference=[float(v) for v in ident.relative_difference],
+        closed_matrix_size=int(closed.shape[0]), closed_matrix=[float(v) for v in closed.ravel()],
+        open_loop_identified=ident.a_open_nd is not None,
+        a_open_nd=[float(v) for v in (np.full(16, math.nan) if ident.a_open_nd is None
+                                      else np.asarray(ident.a_open_nd).ravel())],
+        open_real_uc=[] if ident.open_eigenvalues_uc is None else [float(v.real) for v in ident.open_eigenvalues_uc],
+        open_imag_uc=[] if ident.open_eigenvalues_uc is None else [float(v.imag) for v in ident.open_eigenvalues_uc],
+        a_absorbed_nd=[float(v) for v in np.asarray(ident.a_absorbed_nd).ravel()],
+        note=NO_DITHER_NOTE if ident.a_open_nd is None else DITHER_NOTE.format(math.degrees(law.dither_rad)))
+    msg.header.stamp = stamp
+    msg.header.frame_id = "body"
+    return msg
+
+
 class EstimatorNode(Node):
     def __init__(self, **kwargs):
         # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
@@ -82,6 +178,10 @@ class EstimatorNode(Node):
         min_events = self.declare_parameter("min_events", DEFAULT_MIN_EVENTS, ParameterDescriptor(
             description="disturbance segments needed before the estimate may be called converged",
             read_only=True, integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])).value
+        controlled = self.declare_parameter("controlled", False, ParameterDescriptor(
+            description=f"the graph has a flight controller: identify the closed loop with the inputs of "
+                        f"{TOPIC_CONTROL} known (the law from design, delay_wingbeats, ...) instead of A",
+            read_only=True)).value
         if method not in METHODS:
             raise ParameterError(f"parameter method: {method!r} is not one of {', '.join(METHODS)}")
         inflow_spec, aero = declare_inflow(self), declare_aero(self)
@@ -101,12 +201,28 @@ class EstimatorNode(Node):
         self._estimator = OnlineEstimator(spw, self._scales.wingbeat_period_nd, method=method, min_events=min_events,
                                           tolerance=tolerance, range_nd=range_nd)
         self._spw = spw
-        self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
+        self._closed_loop: OnlineClosedLoop | None = None
+        if controlled:
+            self._law = declare_control_law(self, insect_name)
+            self._closed_loop = OnlineClosedLoop(self._law, spw, min_events=min_events, tolerance=tolerance)
+            self._law_memory = initial_memory(self._law)
+            # the law's output per wingbeat (from the states received) and the controls received
+            self._expected = {o.wingbeat_index: o.unsaturated_rad for o in startup_outputs(self._law)}
+            self._received: dict[int, np.ndarray] = {}
+            self._law_verified = True
+            self._next_estimate = 0
+            self._pub_closed = self.create_publisher(ClosedLoopReport, TOPIC_CLOSED_LOOP, LOCKSTEP_QOS)
+        else:
+            self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
         self._pub_derivatives = self.create_publisher(StabilityReport, TOPIC_DERIVATIVE_MODES, LATCHED_QOS)
         self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS),
                       LateSubscription(self, DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS))
+        if controlled:
+            self._subs += (LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS),)
+        self._last_stamp = None
         self._published_derivatives = False
         self.last_estimate = None
+        self.last_closed_loop: OnlineClosedLoopEstimate | None = None
         self._last_analysis = None
         #: the step at which the dynamics node reported divergence (None: it did not)
         self.diverged_at: int | None = None
@@ -115,6 +231,58 @@ class EstimatorNode(Node):
 
     def _on_event(self, msg: DisturbanceEvent) -> None:
         self._estimator.add_event(msg.effective_step)
+        if self._closed_loop is not None:
+            self._closed_loop.add_event(msg.effective_step)
+
+    # ------------------------------------------------------------ with a flight controller
+    def _check_law(self, wingbeat: int) -> None:
+        """The control received for ``wingbeat`` against the law's output from the states received
+        (both in: compared once, then forgotten)."""
+        if wingbeat not in self._expected or wingbeat not in self._received:
+            return
+        expected, got = self._expected.pop(wingbeat), self._received.pop(wingbeat)
+        # the same law on the same floats gives the same bits; 1e-12 rad leaves room for nothing else
+        if self._law_verified and not np.allclose(expected, got, rtol=0.0, atol=1e-12):
+            self._law_verified = False
+            self.get_logger().error(
+                f"wingbeat {wingbeat}: the control received {np.round(got, 6).tolist()} is not the law's "
+                f"{np.round(expected, 6).tolist()} (the estimator's design, delay_wingbeats, input_weight_scale, "
+                "dither_deg, dither_seed must be the flight controller's): the closed-loop estimate is not converged")
+
+    def _on_control(self, msg: FlightControl) -> None:
+        k = int(msg.wingbeat_index)
+        self._closed_loop.add_control(k, (msg.stroke_amplitude_rad, msg.mean_stroke_rad, msg.alpha_equal_rad,
+                                          msg.alpha_differential_rad))
+        self._received[k] = np.asarray(msg.unsaturated_rad, float)
+        self._check_law(k)
+        self._publish_closed_loop()
+
+    def _on_controlled_state(self, msg: BodyState) -> None:
+        if msg.step_index % self._spw:
+            return
+        x = (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad)
+        wingbeat = msg.step_index // self._spw
+        self._closed_loop.add_state(msg.step_index, x)
+        self._law_memory, out = control_update(self._law, self._law_memory, wingbeat, x)
+        self._expected[out.wingbeat_index] = out.unsaturated_rad
+        self._check_law(out.wingbeat_index)
+        self._last_stamp = msg.header.stamp
+        self._publish_closed_loop()
+
+    def _publish_closed_loop(self) -> None:
+        """One report per wingbeat W, in order, as soon as x_0..x_W and u_0..u_W are in (the
+        controls of W are sent before its state exists, so this is normally on the state)."""
+        while self._closed_loop.ready(self._next_estimate):
+            w = self._next_estimate
+            self._next_estimate += 1
+            estimate = self._closed_loop.estimate(w)
+            if estimate is None:
+                continue
+            stamp = self._last_stamp
+            self._pub_closed.publish(serialize_canonical(closed_loop_msg(
+                estimate, self._law, self._insect.name, stamp, self._law_verified and self.diverged_at is None),
+                serialize_message))
+            self.last_closed_loop = estimate
 
     def _on_diverged(self, msg: BodyState) -> None:
         """The run diverged: the estimate is not converged, whatever the fit said before (the
@@ -122,6 +290,8 @@ class EstimatorNode(Node):
         self.diverged_at = msg.step_index
         self.get_logger().error(f"the dynamics node reported divergence at step {msg.step_index}: "
                                 "the identified modes are not converged")
+        if self._closed_loop is not None:
+            return
         if self._last_analysis is not None:
             estimate = self.last_estimate
             self._pub_identified.publish(report_msg(self._last_analysis, self._insect.name,
@@ -141,6 +311,9 @@ class EstimatorNode(Node):
                 self._derivative_analysis, self._insect.name, StabilityReport.SOURCE_DERIVATIVES,
                 "derivatives", msg.header.stamp), serialize_message))
             self._published_derivatives = True
+        if self._closed_loop is not None:
+            self._on_controlled_state(msg)
+            return
         # the deviation from the periodic orbit; the estimator keeps only its identification range
         self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
         if msg.step_index % self._spw != 0 or self._estimator.n_events == 0:
