@@ -10,8 +10,8 @@ from rosidl_parser.definition import (AbstractNestedType, AbstractString, Array,
 
 from insect_sim.graph.cdr import CdrLayoutError, _message_class, canonical_cdr
 
-TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "DisturbanceEvent", "Eigenmode",
-                                          "LoadComponents", "StabilityReport",
+TYPES = [("insect_msgs.msg", n) for n in ("AeroLoads", "BodyState", "ClosedLoopReport", "DisturbanceEvent",
+                                          "Eigenmode", "FlightControl", "LoadComponents", "StabilityReport",
                                           "WingKinematics", "WingLoads", "WingState")]
 TYPES += [("tf2_msgs.msg", "TFMessage"), ("nav_msgs.msg", "Odometry"),
           ("geometry_msgs.msg", "WrenchStamped"),

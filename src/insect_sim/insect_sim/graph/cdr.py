@@ -42,6 +42,7 @@ class _Walker:
         self.data = data
         self.endian = endian
         self.pos = 4                       # after the encapsulation header
+        self.empty_sequences = 0
 
     def align(self, size: int) -> None:
         gap = (-(self.pos - 4)) % min(size, 8)
@@ -75,10 +76,15 @@ class _Walker:
         elif isinstance(t, AbstractNestedType):
             count = t.size if isinstance(t, Array) else self.uint32()
             if isinstance(t.value_type, BasicType):
-                # a primitive array is one aligned block (aligned even when empty)
+                # a primitive array is one aligned block; an empty sequence is its length alone
+                # (Fast CDR aligns no block for it, but the size estimate that sets the buffer's
+                # length does: up to 7 more bytes after the last field per empty sequence)
                 size = _SIZES[t.value_type.typename]
-                self.align(size)
-                self.skip(size * count)
+                if count:
+                    self.align(size)
+                    self.skip(size * count)
+                else:
+                    self.empty_sequences += 1
             else:
                 for _ in range(count):
                     self.value(t.value_type)
@@ -99,7 +105,7 @@ def canonical_cdr(data: bytes, msg_class) -> bytes:
     out = bytearray(data)
     walker = _Walker(out, PLAIN_CDR[header])
     walker.struct(msg_class)
-    if len(out) - walker.pos > 7:
+    if len(out) - walker.pos > 7 * (1 + walker.empty_sequences):
         raise CdrLayoutError(f"{len(out) - walker.pos} bytes after the last field of {msg_class.__name__}")
     out[walker.pos:] = bytes(len(out) - walker.pos)
     return bytes(out)
