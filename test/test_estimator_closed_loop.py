@@ -111,3 +111,23 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
     assert max(final.relative_difference) < 0.10, list(final.relative_difference)
     design = np.array(final.design_real_uc) + 1j * np.array(final.design_imag_uc)
     np.testing.assert_array_equal(design, offline.design_eigenvalues_uc)
+
+
+def test_estimator_told_another_law_says_so(ros_env, tmp_path):
+    """The estimator's law parameters differ from the controller's: one ERROR line, and no report
+    is verified or converged (the closed loop of a law the plant did not get means nothing)."""
+    from insect_sim.graph.launcher import hover_graph as graph
+    bag = tmp_path / "other.mcap"
+    wingbeats, script = 40, [{"at_step": 3 * SPW, "values": {"dq_nd": 0.005}}]
+    specs = graph("hoverfly", SPW, wingbeats * SPW, script, record=str(bag), controller="paper",
+                  step_timeout_s=HANG_GUARD_S)
+    specs = [dataclasses.replace(s, argv=s.argv + ros_param("input_weight_scale", 10.0))
+             if s.name == "stability_estimator" else s for s in specs]
+    lines = []
+    result = Launcher(specs, env=ros_env, echo=lines.append, stop_timeout_s=HANG_GUARD_S,
+                      stall_timeout_s=HANG_GUARD_S).run(timeout_s=3 * HANG_GUARD_S)
+    assert result.exit_code == 0, result.message
+    errors = [line for line in lines if line.startswith("[stability_estimator]") and "ERROR" in line]
+    assert len(errors) == 1 and "is not the law's" in errors[0], errors
+    reports = _messages(bag, qualified(TOPIC_CLOSED_LOOP))
+    assert reports and not any(r.law_verified or r.converged for r in reports)
