@@ -26,14 +26,16 @@ A thin adapter over :class:`insect_stability.online_estimator.OnlineEstimator`,
 from __future__ import annotations
 
 import os
+import sys
 
-# One BLAS thread, set before numpy loads: the fits are 4 x 4 to 2000 x 12, too small to share,
-# and on a loaded machine OpenBLAS's threads waiting for each other made one closed-loop estimate
-# 110-200 ms instead of 2-7 ms (2000-wingbeat bag, docs/node_graph.md "Online identification").
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# One BLAS thread in the estimator's own process (numpy not loaded yet: the process starts here;
+# a process that imports this module later keeps its environment): the fits are 4 x 4 to 2000 x 8,
+# too small to share, and on a loaded machine OpenBLAS's threads waiting for each other cost 3-10x
+# (docs/node_graph.md "Keeping up with the lock-step").
+if "numpy" not in sys.modules:
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import math
-import sys
 
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
