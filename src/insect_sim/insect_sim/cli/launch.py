@@ -158,6 +158,7 @@ class Progress:
         self.graph_namespace = graph_namespace
         self.spw, self.period_s, self.total, self.echo = steps_per_wingbeat, period_s, total_wingbeats, echo
         self.latest = None
+        self.latest_closed = None
         self.sim_time_s = 0.0
         self._thread = None
         self._stop = threading.Event()
@@ -171,12 +172,13 @@ class Progress:
         import rclpy
         from rosgraph_msgs.msg import Clock
 
-        from insect_msgs.msg import StabilityReport
-        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_IDENTIFIED
+        from insect_msgs.msg import ClosedLoopReport, StabilityReport
+        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_CLOSED_LOOP, TOPIC_IDENTIFIED
         node = rclpy.create_node(MONITOR_NODE_NAME, context=context, namespace=self.graph_namespace,
                                  cli_args=["--ros-args", *namespace_ros_args(self.graph_namespace)])
         node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
         node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
+        node.create_subscription(ClosedLoopReport, TOPIC_CLOSED_LOOP, self._on_closed_loop, LOCKSTEP_QOS)
         return node
 
     def _spin(self) -> None:
@@ -195,10 +197,17 @@ class Progress:
             if self.latest is not None:
                 lam = ", ".join(f"{m.real_uc:+.4f}{m.imag_uc:+.4f}i" for m in self.latest.modes)
                 ident = f"; identified (U/c): {lam}{' [converged]' if self.latest.converged else ''}"
+            if self.latest_closed is not None:
+                c = self.latest_closed
+                lam = ", ".join(f"{re:+.4f}{im:+.4f}i" for re, im in zip(c.closed_real_uc, c.closed_imag_uc))
+                ident = f"; closed loop identified (U/c): {lam}{' [converged]' if c.converged else ''}"
             self.echo(f"[launch] wingbeat {wb:.0f}/{self.total:.0f}{ident}")
 
     def _on_report(self, msg) -> None:
         self.latest = msg
+
+    def _on_closed_loop(self, msg) -> None:
+        self.latest_closed = msg
 
     def stop(self) -> None:
         self._stop.set()
@@ -216,6 +225,14 @@ def _summary(progress: Progress | None, result_message: str, code: int, args) ->
                              "n_samples": rep.n_samples, "method": rep.method,
                              "eigenvalues_Uc": [[m.real_uc, m.imag_uc] for m in rep.modes],
                              "modes": [m.kind for m in rep.modes]}
+    if progress is not None and progress.latest_closed is not None:
+        rep = progress.latest_closed
+        out["closed_loop"] = {"converged": bool(rep.converged), "wingbeat": rep.wingbeat_index,
+                              "law_verified": bool(rep.law_verified),
+                              "eigenvalues_Uc": [[a, b] for a, b in zip(rep.closed_real_uc, rep.closed_imag_uc)],
+                              "design_eigenvalues_Uc": [[a, b] for a, b in zip(rep.design_real_uc, rep.design_imag_uc)],
+                              "relative_difference": list(rep.relative_difference),
+                              "open_loop_identified": bool(rep.open_loop_identified), "note": rep.note}
     return out
 
 
@@ -229,6 +246,8 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     from insect_sim.nodes.dynamics_node import DynamicsNode
     from insect_sim.nodes.flight_controller_node import FlightControllerNode
     from insect_sim.nodes.kinematics_node import KinematicsNode
+    from insect_sim.graph.contract import TOPIC_CONTROL
+    from insect_sim.graph.launcher import ESTIMATOR_LAW_PARAMETERS
 
     sim = [Parameter("insect", value=args.insect), Parameter("steps_per_wingbeat", value=args.steps_per_wingbeat),
            Parameter("inflow", value=args.inflow)]
@@ -242,13 +261,18 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     def make():
         nodes = []
         if controlled:
-            nodes.append(FlightControllerNode(parameter_overrides=[*sim[:2], Parameter("design", value=args.controller),
-                                                                   *control], **graph))
+            readers = ["wing_kinematics", *([] if args.no_estimator else ["stability_estimator"])]
+            nodes.append(FlightControllerNode(parameter_overrides=[
+                *sim[:2], Parameter("design", value=args.controller), *control,
+                Parameter("required_subscribers", value=[f"{TOPIC_CONTROL}={n}" for n in readers])], **graph))
         nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True),
                                                       Parameter("controlled", value=controlled)], **graph),
                   AeroNode(parameter_overrides=model, **graph)]
         if not args.no_estimator:
-            nodes.append(EstimatorNode(parameter_overrides=model, **graph))
+            # told the control law: the controller's own law parameters (graph.launcher's rule)
+            law = ([Parameter("controlled", value=True), Parameter("design", value=args.controller),
+                    *(p for p in control if p.name in ESTIMATOR_LAW_PARAMETERS)] if controlled else [])
+            nodes.append(EstimatorNode(parameter_overrides=[*model, *law], **graph))
         dyn = [*model, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
                Parameter("min_state_subscribers", value=1 + int(not args.no_estimator) + int(controlled)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]

@@ -213,6 +213,7 @@ class EstimatorNode(Node):
             self._received: dict[int, np.ndarray] = {}
             self._law_verified = True
             self._next_estimate = 0
+            self._last_control = -1
             self._pub_closed = self.create_publisher(ClosedLoopReport, TOPIC_CLOSED_LOOP, LOCKSTEP_QOS)
         else:
             self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
@@ -253,6 +254,12 @@ class EstimatorNode(Node):
 
     def _on_control(self, msg: FlightControl) -> None:
         k = int(msg.wingbeat_index)
+        if k > self._last_control + 1:
+            # reliable and in order from one writer: only a control sent before this node matched
+            # (the launcher makes the controller wait for it) can be missing, and then no fit is ever complete
+            self.get_logger().error(f"controls of wingbeats {self._last_control + 1}..{k - 1} never arrived: "
+                                    "no closed-loop estimate can be made")
+        self._last_control = max(self._last_control, k)
         self._closed_loop.add_control(k, (msg.stroke_amplitude_rad, msg.mean_stroke_rad, msg.alpha_equal_rad,
                                           msg.alpha_differential_rad))
         self._received[k] = np.asarray(msg.unsaturated_rad, float)
