@@ -136,7 +136,8 @@ DITHER_NOTE = "dither {:g} deg: a_open_nd is the plant's A from the four-term fi
 
 
 def closed_loop_msg(estimate: OnlineClosedLoopEstimate, law: ControlLaw, insect: str, stamp,
-                    law_verified: bool) -> ClosedLoopReport:
+                    law_verified: bool, converged: bool = True) -> ClosedLoopReport:
+    """``converged`` false: not converged whatever the fit says (the run diverged)."""
     ident = estimate.identification
     closed = np.asarray(ident.closed_matrix, float)
     msg = ClosedLoopReport(
@@ -144,7 +145,7 @@ def closed_loop_msg(estimate: OnlineClosedLoopEstimate, law: ControlLaw, insect:
         dither_rad=float(law.dither_rad), law_verified=bool(law_verified), wingbeat_index=estimate.wingbeat,
         n_transitions=int(ident.n_transitions), n_events=int(estimate.n_events),
         regressor_rank=int(ident.regressor_rank), relative_residual=float(ident.relative_residual),
-        fit_r2=[float(v) for v in ident.fit_r2], converged=bool(estimate.converged and law_verified),
+        fit_r2=[float(v) for v in ident.fit_r2], converged=bool(estimate.converged and law_verified and converged),
         closed_real_uc=[float(v.real) for v in ident.closed_eigenvalues_uc],
         closed_imag_uc=[float(v.imag) for v in ident.closed_eigenvalues_uc],
         design_real_uc=[float(v.real) for v in ident.design_eigenvalues_uc],
@@ -287,11 +288,13 @@ class EstimatorNode(Node):
             estimate = self._closed_loop.estimate(w)
             if estimate is None:
                 continue
-            stamp = self._last_stamp
-            self._pub_closed.publish(serialize_canonical(closed_loop_msg(
-                estimate, self._law, self._insect.name, stamp, self._law_verified and self.diverged_at is None),
-                serialize_message))
-            self.last_closed_loop = estimate
+            self._publish_closed_report(estimate, self._last_stamp)
+
+    def _publish_closed_report(self, estimate: OnlineClosedLoopEstimate, stamp) -> None:
+        self._pub_closed.publish(serialize_canonical(closed_loop_msg(
+            estimate, self._law, self._insect.name, stamp, self._law_verified, self.diverged_at is None),
+            serialize_message))
+        self.last_closed_loop = estimate
 
     def _on_diverged(self, msg: BodyState) -> None:
         """The run diverged: the estimate is not converged, whatever the fit said before (the
@@ -300,6 +303,8 @@ class EstimatorNode(Node):
         self.get_logger().error(f"the dynamics node reported divergence at step {msg.step_index}: "
                                 "the identified modes are not converged")
         if self._closed_loop is not None:
+            if self.last_closed_loop is not None:
+                self._publish_closed_report(self.last_closed_loop, msg.header.stamp)
             return
         if self._last_analysis is not None:
             estimate = self.last_estimate
