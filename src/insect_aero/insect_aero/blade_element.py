@@ -254,6 +254,7 @@ class _StripConstants:
     cp_slope_chord: np.ndarray # CP_SLOPE_PER_RAD c
     rot_scale: float           # C_rot rho dr
     am_scale: float            # pi rho dr / 4  (m_a / c^2)
+    no_air: np.ndarray         # (4, S) zeros: the compiled stage's air argument when there is none
 
 
 def _strip_constants(model: "WingModel") -> _StripConstants:
@@ -268,7 +269,8 @@ def _strip_constants(model: "WingModel") -> _StripConstants:
         weights=np.ascontiguousarray(np.stack([np.ones_like(r), r, c2, c2 * r, c2 * x], axis=1)),
         half_rho_c_dr=0.5 * rho * c * dr,
         arm_mid_chord=x, quarter_chord=(0.5 - CP_OFFSET_ND) * c, cp_slope_chord=CP_SLOPE_PER_RAD * c,
-        rot_scale=model.rotational_coefficient * rho * dr, am_scale=0.25 * math.pi * rho * dr)
+        rot_scale=model.rotational_coefficient * rho * dr, am_scale=0.25 * math.pi * rho * dr,
+        no_air=np.zeros((4, r.shape[0])))
 
 
 @dataclass(frozen=True)
@@ -406,11 +408,17 @@ def right_wing_load_array(model: "WingModel", geometry: WingGeometry, motion: np
     Returns (max(N, B), 21): force and moment (N, N m; about the body CM, body axes) of the
     translational, rotational and added-mass parts, then the added-mass impulse (N s)."""
     k = model.strip_constants
-    if one_sample_loads is not None and air is None and len(geometry) == 1 and motion.shape[0] == 1:
+    if (one_sample_loads is not None and len(geometry) == 1 and motion.shape[0] == 1
+            and (air is None or air.u_m_s.shape[0] == 1)):
         # one sample, one body state: the compiled loops (loads_kernel.py), the same equations
         out = np.empty((1, 3 * _N_OUT))
+        if air is None:
+            air_rows, has_air = k.no_air, False
+        else:
+            air_rows, has_air = np.concatenate([air.u_m_s, air.w_m_s, air.u_rate_m_s2, air.w_rate_m_s2]), True
         one_sample_loads(geometry.velocity[0], geometry.basis[0], motion[0], k.weights, k.half_rho_c_dr,
-                         k.quarter_chord, k.cp_slope_chord, k.arm_mid_chord, _CL_FIT, _CD_FIT, out[0])
+                         k.quarter_chord, k.cp_slope_chord, k.arm_mid_chord, _CL_FIT, _CD_FIT, air_rows, has_air,
+                         out[0])
         return out
     strip, b = _strip_rows(model, geometry, motion, air)
     # strip sums, the q, u, w products of (B6, B9), and the outputs (see wing_geometry)

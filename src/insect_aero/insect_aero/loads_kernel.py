@@ -37,19 +37,32 @@ def _sign(x: float) -> float:
 
 
 def _one_sample_loads(velocity, basis, motion, weights, half_rho_c_dr, quarter_chord, cp_slope_chord,
-                      arm_mid_chord, cl, cd, out):
+                      arm_mid_chord, cl, cd, air, has_air, out):
     """velocity (7, 4 S), basis (43, 21), motion (7,), strip constants (S, 5) and (S,); cl, cd:
-    (offset, amplitude, frequency, phase rad) of the lift and drag fits; out (21,)."""
+    (offset, amplitude, frequency, phase rad) of the lift and drag fits; air (4, S): the strip
+    air's u, w and their material rates (``blade_element.StripAir``), used if ``has_air``;
+    out (21,)."""
     s_count = weights.shape[0]
     sums = np.zeros(35)                             # the strip sums of row r with weight w: r * 5 + w
     v = np.zeros(4)
+    munk_u = 0.0                                    # sum a_u,i c_i^2 v_nm,i and the same for w
+    munk_w = 0.0
     for i in range(s_count):
         # (B1, B7) the strip velocities: the body motion times the velocity coefficients
         for f in range(4):
             acc = 0.0
             for m in range(7):
                 acc += motion[m] * velocity[m, f * s_count + i]
+            if has_air:
+                # relative to the air: a as a body velocity -a, its rate as a body acceleration
+                # (the u, w, u_dot, w_dot rows), in the numpy form's order
+                col = f * s_count + i
+                acc -= (air[0, i] * velocity[1, col] + air[1, i] * velocity[2, col]
+                        + air[2, i] * velocity[4, col] + air[3, i] * velocity[5, col])
             v[f] = acc
+        if has_air:
+            munk_u += air[0, i] * v[2] * weights[i, 2]
+            munk_w += air[1, i] * v[2] * weights[i, 2]
         v_n, v_c = v[0], v[1]
         speed = math.hypot(v_c, v_n)
         # (B2) angle of attack in [0, 90 deg]; (B3, B4) lift and drag per unit |v|
@@ -76,6 +89,9 @@ def _one_sample_loads(velocity, basis, motion, weights, half_rho_c_dr, quarter_c
         coef[38 + j] = sums[2 * 5 + 2 + j] * q      # q sum c^2 v_nm {1, r, x}
     coef[41] = motion[1] * sums[2 * 5 + 2]          # u, w sum c^2 v_nm (the Munk term)
     coef[42] = motion[2] * sums[2 * 5 + 2]
+    if has_air:                                     # with the velocity relative to the air
+        coef[41] -= munk_u
+        coef[42] -= munk_w
     for o in range(21):
         acc = 0.0
         for k in range(43):

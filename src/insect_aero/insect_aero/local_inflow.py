@@ -46,7 +46,7 @@ differences (sectors j mod 3 = 0, 1, 2 perturbed together) and the analytic mome
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -86,16 +86,16 @@ class CellGrid:
     air_density_kg_m3: float
 
 
-def cell_grid(model: WingModel, kin: WingKinematicsParams, times_s: np.ndarray, n_sectors: int,
-              induced_power_factor: float) -> CellGrid:
-    if n_sectors < 2:
-        raise ValueError(f"the local inflow needs at least 2 stroke sectors, got {n_sectors}")
-    angles = wing_angles(kin, times_s)
+def hat_weights(kin: WingKinematicsParams, stroke_rad: np.ndarray, stroke_rate_rad_s: np.ndarray,
+                n_sectors: int) -> tuple[np.ndarray, np.ndarray]:
+    """(N, J) hat weights w_j of the stroke angles on the sector nodes of ``kin`` (constant
+    beyond the first and last node) and their rates dw_j/dt; elementwise in the samples, so a
+    sample's weights are the same floats among N samples or alone."""
     amplitude = kin.stroke_amplitude_rad
     start = kin.mean_stroke_rad - 0.5 * amplitude
     # node coordinate s = xi J - 1/2 of each sample (xi in [0, 1] along the stroke)
-    s = (angles.stroke - start) / amplitude * n_sectors - 0.5
-    s_rate = angles.stroke_rate / amplitude * n_sectors
+    s = (np.asarray(stroke_rad, dtype=float) - start) / amplitude * n_sectors - 0.5
+    s_rate = np.asarray(stroke_rate_rad_s, dtype=float) / amplitude * n_sectors
     low = np.clip(np.floor(s), 0, n_sectors - 2).astype(int)
     lam = np.clip(s - low, 0.0, 1.0)
     inside = (s > 0.0) & (s < n_sectors - 1)
@@ -108,6 +108,17 @@ def cell_grid(model: WingModel, kin: WingKinematicsParams, times_s: np.ndarray, 
     weights[rows, low + 1] += lam
     rates[rows, low] = -lam_rate
     rates[rows, low + 1] += lam_rate
+    return weights, rates
+
+
+def cell_grid(model: WingModel, kin: WingKinematicsParams, times_s: np.ndarray, n_sectors: int,
+              induced_power_factor: float) -> CellGrid:
+    if n_sectors < 2:
+        raise ValueError(f"the local inflow needs at least 2 stroke sectors, got {n_sectors}")
+    angles = wing_angles(kin, times_s)
+    amplitude = kin.stroke_amplitude_rad
+    start = kin.mean_stroke_rad - 0.5 * amplitude
+    weights, rates = hat_weights(kin, angles.stroke, angles.stroke_rate, n_sectors)
     strips = model.strips
     d_phi = amplitude / n_sectors
     area = np.outer(strips.radius_m * strips.width_m, np.full(n_sectors, d_phi))
@@ -220,3 +231,63 @@ def reversed_flow_thrust_fraction(grid: CellGrid, body: BodyMotion, field_m_s: n
     reversed_ = np.sign(field_m_s) * -climb > np.abs(field_m_s)
     total = float(np.sum(mom))
     return float(np.sum(mom[reversed_])) / total if total > 0 else 0.0
+
+
+#: stroke-angle samples whose strip-air coefficients a linearised field keeps (a wingbeat of the
+#: simulation has 2 x steps_per_wingbeat of them; the kinematics repeat every wingbeat)
+FIELD_CACHE_SIZE = 8192
+
+
+@dataclass(frozen=True, eq=False)
+class LinearisedField:
+    """The cell field of the wingbeat-resolved simulation, quasi-steady and linear in the body
+    state x = (u, w, q) (SI):  v_ij(x) = v_ij,trim + sum_m dv_ij/dx_m x_m, the tangents of the
+    momentum solve at trim (``DerivativeResult.induced_field_slopes``), on the sector nodes of
+    the trim kinematics. The air a strip sees at stroke angle phi is interpolated with the hat
+    weights of the analysis, a_i = -n_up sum_j w_j(phi) v_ij(x), with the material rate along the
+    strip path -n_up sum_j dw_j/dt v_ij(x) in the added mass (as in ``strip_air``; the rate of
+    the field itself through dx/dt is of the order of the body-acceleration added mass, which the
+    simulation leaves out, docs/dynamics.md)."""
+
+    kinematics: WingKinematicsParams
+    n_sectors: int
+    #: (4, S, J): v_trim (m/s), dv/du (-), dv/dw (-), dv/dq (m/s per rad/s)
+    components: np.ndarray
+    normal_up: tuple[float, float]
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def coefficients(self, stroke_rad: float, stroke_rate_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(4, S) strip coefficients of sum_j w_j v_ij on (1, u, w, q) and those of its rate,
+        at the stroke angle and rate of one sample (cached by their exact values)."""
+        key = (stroke_rad, stroke_rate_rad_s)
+        out = self._cache.get(key)
+        if out is None:
+            w, rate = hat_weights(self.kinematics, np.array([stroke_rad]), np.array([stroke_rate_rad_s]),
+                                  self.n_sectors)
+            out = (self.components @ w[0], self.components @ rate[0])
+            if len(self._cache) < FIELD_CACHE_SIZE:
+                self._cache[key] = out
+        return out
+
+    def strip_air(self, stroke_rad: float, stroke_rate_rad_s: float, u, w, q) -> StripAir:
+        """The per-strip air of one sample for the body state (u, w, q): floats (a (1, S) air)
+        or arrays (B,) (a (B, S) air)."""
+        c, c_rate = self.coefficients(stroke_rad, stroke_rate_rad_s)
+        if np.ndim(u) == 0:
+            v = (c[0] + u * c[1] + w * c[2] + q * c[3])[None, :]
+            v_rate = (c_rate[0] + u * c_rate[1] + w * c_rate[2] + q * c_rate[3])[None, :]
+        else:
+            u, w, q = (np.asarray(x, dtype=float)[:, None] for x in (u, w, q))
+            v = c[0] + u * c[1] + w * c[2] + q * c[3]
+            v_rate = c_rate[0] + u * c_rate[1] + w * c_rate[2] + q * c_rate[3]
+        nx, nz = self.normal_up
+        return StripAir(-nx * v, -nz * v, -nx * v_rate, -nz * v_rate)
+
+
+def linearised_field(kin: WingKinematicsParams, n_sectors: int, trim_field_m_s: np.ndarray,
+                     slopes_si: np.ndarray) -> LinearisedField:
+    """The :class:`LinearisedField` of the trim field (S, J) and its SI slopes (3, S, J)."""
+    beta = kin.stroke_plane_angle_rad
+    components = np.ascontiguousarray(np.concatenate([np.asarray(trim_field_m_s, dtype=float)[None],
+                                                      np.asarray(slopes_si, dtype=float)]))
+    return LinearisedField(kin, int(n_sectors), components, (math.sin(beta), -math.cos(beta)))

@@ -329,3 +329,11 @@ def test_compiled_one_sample_loads_agree_with_the_array_form():
             scale = np.max(np.abs(array.reshape(-1, 3)), axis=0)
             np.testing.assert_allclose(compiled.reshape(-1, 3), array.reshape(-1, 3), rtol=0,
                                        atol=1e-13 * np.max(scale))
+            # with a per-strip air (the local inflow's): the compiled loops take it too
+            air = _some_air(1, MODEL.strip_constants.n_strips)
+            air2 = StripAir(*(np.repeat(a, 2, axis=0) for a in (air.u_m_s, air.w_m_s, air.u_rate_m_s2,
+                                                                  air.w_rate_m_s2)))
+            compiled = right_wing_load_array(MODEL, one, motion, air)
+            array = right_wing_load_array(MODEL, two, np.repeat(motion, 2, axis=0), air2)[:1]
+            np.testing.assert_allclose(compiled.reshape(-1, 3), array.reshape(-1, 3), rtol=0,
+                                       atol=1e-13 * np.max(np.abs(array.reshape(-1, 3))))

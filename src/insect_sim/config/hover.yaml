@@ -9,7 +9,7 @@
   ros__parameters:
     insect: hoverfly
     steps_per_wingbeat: 64
-    # none or uniform[:K] (docs/physics.md); trim, loads and the estimator's reference A
+    # none, uniform[:K] or local[:K[:N]] (docs/physics.md); trim, loads and the estimator's reference A
     inflow: none
 /**/wing_kinematics:
   ros__parameters:

@@ -82,6 +82,9 @@ class DerivativeResult:
     inflow: InflowModel | None = None
     #: d(v/U)/d(u+, w+, q+) of the induced velocity, from the same cubic fits; None without inflow
     induced_velocity_slopes: tuple[float, float, float] | None = None
+    #: ``local``: d(v_ij/U)/d(u+, w+, q+) of every cell, (3, S, J), from the same cubic fits of
+    #: the cell fields along the series (the disk mean's slopes are their area-weighted means)
+    induced_field_slopes: np.ndarray | None = None
 
 
 def _tangents(values: np.ndarray, data: np.ndarray) -> tuple[tuple[float, ...], float]:
@@ -109,7 +112,7 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
     geometry = cycle_geometry(model, kin, n_phase)     # the kinematics stay at trim along the series
     parts = ("total",) + LOAD_PARTS
     rows = {p: [] for p in parts}
-    frozen, v_rows, iters, resid = [], [], [], []
+    frozen, v_rows, iters, resid, fields = [], [], [], [], []
     for v in values:
         kwargs = {f"{variable}_nd": float(v)}
         means, solution = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
@@ -120,6 +123,7 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
             v_rows.append(solution.induced_velocity_m_s)
             iters.append(solution.iterations)
             resid.append(solution.residual_n)
+            fields.append(solution.field_m_s)
             frozen.append(_row(mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase,
                                           induced_m_s=induced, geometry=geometry, **kwargs)[0].total))
     base_means, _ = mean_loads(inflow, insect, model, kin, scales, n_phase=n_phase, induced_m_s=induced,
@@ -135,6 +139,10 @@ def _series(model: WingModel, trim: TrimResult, insect: InsectParams, variable: 
         tangents["inflow_response"] = tuple(a - b for a, b in zip(tangents["total"], tangents["frozen_inflow"]))
         v_nd = (np.array(v_rows) - trim.induced_velocity_m_s) / scales.velocity_m_s
         slope = _tangents(values, v_nd[:, None])[0][0]
+        if inflow.name == "local":
+            cells = (np.array(fields) - trim.induced_field_m_s) / scales.velocity_m_s     # (P, S, J)
+            coeffs = np.polynomial.polynomial.polyfit(values, cells.reshape(len(values), -1), FIT_DEGREE)
+            slope = (slope, coeffs[1].reshape(cells.shape[1:]))
     d = data["total"]
     series = Series(variable, values, d[:, 0], d[:, 1], d[:, 2], rms,
                     np.array(v_rows) if inflow.active else None,
@@ -160,8 +168,13 @@ def compute_derivatives(insect: InsectParams, trim: TrimResult, model: WingModel
         (xu, zu, mu), (xw, zw, mw), (xq, zq, mq) = (t[key] for _s, t, _v in out)
         breakdown[key] = StabilityDerivatives(xu, zu, mu, xw, zw, mw, xq, zq, mq)
     total = breakdown.pop("total")
-    slopes = tuple(v for _s, _t, v in out) if inflow.active else None
-    return DerivativeResult(total, series, breakdown, inflow, slopes)
+    slopes, field_slopes = None, None
+    if inflow.name == "local":
+        slopes = tuple(v[0] for _s, _t, v in out)
+        field_slopes = np.stack([v[1] for _s, _t, v in out])
+    elif inflow.active:
+        slopes = tuple(v for _s, _t, v in out)
+    return DerivativeResult(total, series, breakdown, inflow, slopes, field_slopes)
 
 
 # ---------------------------------------------------------------- control derivatives

@@ -131,13 +131,15 @@ def namespace(text: str) -> str:
 
 
 def add_load_model_arguments(parser, inflow_effect: str, aero_note: str = "") -> None:
-    """``--inflow none|uniform[:K]`` and ``--aero`` of the wingbeat-resolved commands (simulate,
-    identify, launch, demo): one definition, the choices from insect_sim.dynamics.paper_loads;
-    checked by the command before it runs (paper_loads.check_aero, simulation_inflow)."""
+    """``--inflow none|uniform[:K]|local[:K[:N]]`` and ``--aero`` of the wingbeat-resolved
+    commands (simulate, identify, launch, demo): one definition, the choices from
+    insect_sim.dynamics.paper_loads; checked by the command before it runs
+    (paper_loads.check_aero, simulation_inflow)."""
     from insect_sim.dynamics.paper_loads import AERO_MODELS
-    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]",
-                        help=f"induced velocity of {inflow_effect}: none (default) or uniform[:K] "
-                             "(quasi-steady in the body state; local is not available here)")
+    parser.add_argument("--inflow", default="none", metavar="none|uniform[:K]|local[:K[:N]]",
+                        help=f"induced velocity of {inflow_effect}: none (default), uniform[:K] or "
+                             "local[:K[:N]] (K Ellington's induced-power factor, N stroke sectors of the "
+                             "local cells; quasi-steady and linear in the body state about trim)")
     parser.add_argument("--aero", choices=AERO_MODELS, default="blade_element",
                         help="load model: blade_element (default) or paper_derivatives (blade-element "
                              "periodic loads + the paper's Table 3 derivatives times the deviation; "

@@ -1,7 +1,7 @@
 """`insect-hover demo`: the main job, end to end, on one insect (default: the hoverfly).
 
     insect-hover demo [--insect NAME|PATH.yaml] [--out DIR] [--segment-wingbeats N]
-                      [--inflow none|uniform[:K]] [--aero blade_element|paper_derivatives]
+                      [--inflow none|uniform[:K]|local[:K[:N]]] [--aero blade_element|paper_derivatives]
 
 1. analysis against the paper: trim, derivatives, eigenmodes, approximate roots
    (``insect-hover analyze``; tables on stdout, ``analysis.json`` / ``analysis.md``);

@@ -176,6 +176,8 @@ class BodyWingSystem:
     deviation_loads: object | None = None
     #: the uniform induced velocity (dynamics/paper_loads.InflowShift); None: air at rest
     inflow_shift: object | None = None
+    #: the local cell field (insect_aero.local_inflow.LinearisedField); None: no local inflow
+    local_inflow: object | None = None
 
     @property
     def period_s(self) -> float:

@@ -129,15 +129,30 @@ def with_uniform_inflow(system, trim, derivative_result):
     return dataclasses.replace(system, inflow_shift=shift)
 
 
+def with_local_inflow(system, trim, derivative_result):
+    """The body + wing system with the ``local`` cell field of ``trim`` (solved with it),
+    linearised in the body state with the cell-field slopes of its derivative series
+    (``insect_aero.local_inflow.LinearisedField``)."""
+    from insect_aero.local_inflow import linearised_field
+    if trim.inflow.name != "local" or trim.induced_field_m_s is None:
+        raise ValueError(f"with_local_inflow takes a trim solved with the local inflow, not {trim.inflow.label!r}")
+    slopes = derivative_result.induced_field_slopes
+    if slopes is None:
+        raise ValueError("with_local_inflow: the derivative series have no cell-field slopes")
+    sc = system.scales
+    # d(v/U)/d(u+), d(v/U)/d(w+) are SI ratios; d(v/U)/d(q+) times U c/U = c (m/s per rad/s)
+    slopes_si = np.stack([slopes[0], slopes[1], slopes[2] * sc.velocity_m_s * sc.time_s])
+    field = linearised_field(trim.kinematics, trim.inflow.n_sectors, trim.induced_field_m_s, slopes_si)
+    return dataclasses.replace(system, local_inflow=field)
+
+
 def simulation_inflow(spec: str, aero: str = "blade_element"):
     """The inflow of the wingbeat-resolved simulation (``simulate|identify|launch --inflow``, the
-    aero node's ``inflow``): ``none`` or ``uniform[:K]``; ValueError naming the reason otherwise
-    (``local`` has no wingbeat-resolved form; ``paper_derivatives`` takes the paper's derivatives
-    as they are, so no inflow with it)."""
+    aero node's ``inflow``): ``none``, ``uniform[:K]`` or ``local[:K[:N]]``; ValueError naming the
+    reason otherwise (``paper_derivatives`` takes the paper's derivatives as they are, so no
+    inflow with it)."""
     from insect_aero.inflow import inflow_from_spec
     model = inflow_from_spec(spec)
-    if model.name == "local":
-        raise ValueError(f"inflow {spec!r}: the wingbeat-resolved simulation takes none or uniform[:K]")
     if model.active and aero == "paper_derivatives":
         raise ValueError(f"inflow {spec!r}: paper_derivatives takes the paper's derivatives as they are")
     return model
@@ -155,8 +170,8 @@ def check_aero(aero: str, insect_name: str) -> None:
 
 def with_load_model(system, trim, aero: str = "blade_element", paper_name: str | None = None,
                     scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_STRATEGY):
-    """The body + wing ``system`` of ``trim`` with the loads the simulation runs: the uniform
-    inflow when ``trim`` was solved with it (``with_uniform_inflow``), the ``paper_derivatives``
+    """The body + wing ``system`` of ``trim`` with the loads the simulation runs: the uniform or
+    local inflow when ``trim`` was solved with it (``with_uniform_inflow``, ``with_local_inflow``), the ``paper_derivatives``
     loads about the blade-element periodic orbit of ``scheme``/``load_mode``. One construction
     for ``simulate``, ``identify`` and every node of the graph (``graph/sim_setup.py``), so the
     bus and the in-process runs integrate the same model."""
@@ -164,7 +179,11 @@ def with_load_model(system, trim, aero: str = "blade_element", paper_name: str |
     if trim.inflow.active:
         if aero == "paper_derivatives":
             raise ValueError("paper_derivatives takes the paper's derivatives as they are: no inflow with it")
-        system = with_uniform_inflow(system, trim, compute_derivatives(system.insect, trim))
+        derivative_result = compute_derivatives(system.insect, trim)
+        if trim.inflow.name == "local":
+            system = with_local_inflow(system, trim, derivative_result)
+        else:
+            system = with_uniform_inflow(system, trim, derivative_result)
     if aero == "paper_derivatives":
         orbit = find_periodic_orbit(system, scheme=scheme, load_mode=load_mode)
         system = with_paper_derivatives(system, orbit, paper_name or system.insect.name)

@@ -136,8 +136,11 @@ def _pair_loads(system: BodyWingSystem, cols: _Columns, t_s: float, u, w, q) -> 
     j = system.table_index(t_s)
     if j is not None:
         geometry = system.aero_geometry(j)
+        angles = system.table_angles
     else:
-        geometry = wing_geometry(system.model, wing_angles(system.kinematics, np.array([float(t_s)])))
+        angles = wing_angles(system.kinematics, np.array([float(t_s)]))
+        geometry = wing_geometry(system.model, angles)
+        j = 0
     dl = system.deviation_loads
     if dl is not None:
         # paper_derivatives: blade-element loads on the reference orbit + D (x - x_o(t))
@@ -147,9 +150,21 @@ def _pair_loads(system: BodyWingSystem, cols: _Columns, t_s: float, u, w, q) -> 
         if cols is _FLOATS:
             return float(fx), float(fz), float(my)
         return np.asarray(fx, dtype=float), np.asarray(fz, dtype=float), np.asarray(my, dtype=float)
+    u, w, air = strip_inputs(system, float(angles.stroke[j]), float(angles.stroke_rate[j]), u, w, q)
+    return cols.pair_loads(right_wing_load_array(system.model, geometry, cols.motion_rows(u, w, q), air))
+
+
+def strip_inputs(system: BodyWingSystem, stroke_rad: float, stroke_rate_rad_s: float, u, w, q):
+    """What the blade-element loads of one sample take under the system's inflow, the one
+    function of the in-process loop and the aero node: (u, w) the strips see as the body
+    velocity (V + v(x) n_up with the uniform inflow) and the per-strip air (the local field at
+    this stroke angle, or None)."""
     if system.inflow_shift is not None:
         u, w = system.inflow_shift.shifted(u, w, q)
-    return cols.pair_loads(right_wing_load_array(system.model, geometry, cols.motion_rows(u, w, q)))
+    air = None
+    if system.local_inflow is not None:
+        air = system.local_inflow.strip_air(stroke_rad, stroke_rate_rad_s, u, w, q)
+    return u, w, air
 
 
 def pair_loads(system: BodyWingSystem, t_s: float, y) -> Loads:

@@ -37,7 +37,7 @@ def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str, inflo
                 aero: str = "blade_element", loads: bool = True) -> SimulationSetup:
     """The setup of the simulation nodes; a bad value raises ParameterError naming it.
 
-    ``inflow`` (``none`` or ``uniform[:K]``) sets the trim and, with ``loads``, the induced
+    ``inflow`` (``none``, ``uniform[:K]`` or ``local[:K[:N]]``) sets the trim and, with ``loads``, the induced
     velocity of the loads; ``aero`` (``blade_element`` or ``paper_derivatives``) the load model.
     ``loads=False``: the trim kinematics only (the kinematics node), no derivative series or
     shooting. The construction is ``simulate``'s (``insect_sim.dynamics.paper_loads``)."""
@@ -75,8 +75,9 @@ def declare_simulation_parameters(node, loads: bool = True) -> SimulationSetup:
 def declare_inflow(node) -> str:
     """Declare the read-only ``inflow`` parameter (trim, derivatives and loads of the graph)."""
     return node.declare_parameter("inflow", "none", ParameterDescriptor(
-        description="induced velocity: none (air at rest) or uniform[:K] (actuator disk, Ellington's "
-                    "induced-power factor K, default 1; quasi-steady in the body state; docs/physics.md)",
+        description="induced velocity: none (air at rest), uniform[:K] (actuator disk, Ellington's "
+                    "induced-power factor K, default 1) or local[:K[:N]] (momentum balance per annulus x "
+                    "stroke-sector cell, N sectors); quasi-steady in the body state; docs/physics.md",
         read_only=True)).value
 
 

@@ -28,7 +28,7 @@ from insect_sim.graph.cdr import FlatLayout
 from insect_sim.graph.contract import WING_STATE_FIELDS
 from insect_sim.graph.convert import angles_from_values, wrench_values_ros
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
-from insect_sim.dynamics.stepper import kinematics_time_s
+from insect_sim.dynamics.stepper import kinematics_time_s, strip_inputs
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
 from insect_sim.graph.frames import FRAME_BASE
 from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_parameters
@@ -161,7 +161,10 @@ class AeroNode(Node):
         blade-element load array (1, 21), the pair's total force and moment (paper axes), whether
         the total is the paper_derivatives model's rather than the array's)."""
         be_u, be_w, be_q, reference = self._blade_element_motion(step, u, w, q)
-        loads = self.compute(right, be_u, be_w, be_q)
+        air = None
+        if reference is None:
+            be_u, be_w, air = strip_inputs(self._system, right[0], right[1], be_u, be_w, be_q)
+        loads = self.compute(right, be_u, be_w, be_q, air)
         f, m = pair_total(loads)
         if reference is not None:
             f, m = self._paper_total(f, m, reference, u, w, q)
@@ -178,23 +181,22 @@ class AeroNode(Node):
                 self._geometry_cache[right] = geometry
         return geometry
 
-    def compute(self, right: tuple[float, ...], u: float, w: float, q: float) -> np.ndarray:
+    def compute(self, right: tuple[float, ...], u: float, w: float, q: float, air=None) -> np.ndarray:
         """The right wing's load array (1, 21) (:func:`right_wing_load_array`) for the wing
-        angles ``right`` (WingAngles order) and the body motion u, w (m/s), q (rad/s)."""
+        angles ``right`` (WingAngles order) and the body motion u, w (m/s), q (rad/s), relative
+        to the per-strip ``air`` if given (the local inflow)."""
         motion = np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]])
-        return right_wing_load_array(self._model, self._geometry(right), motion)
+        return right_wing_load_array(self._model, self._geometry(right), motion, air)
 
     def _blade_element_motion(self, step: int, u: float, w: float, q: float):
         """(u, w, q) of the blade-element loads and the paper model's reference state x_o(t)
         (None for blade_element), as the in-process stepper takes them
-        (``insect_sim.dynamics.stepper``): the state the strips see with the uniform inflow
-        (``InflowShift.shifted``), x_o at the step's kinematics time with paper_derivatives."""
+        (``insect_sim.dynamics.stepper``): x_o at the step's kinematics time with
+        paper_derivatives; the inflow is applied after (``stepper.strip_inputs``)."""
         system = self._system
         if system.deviation_loads is not None:
             reference = system.deviation_loads.reference(kinematics_time_s(system, step, self._setup.load_mode))
             return (*reference, reference)
-        if system.inflow_shift is not None:
-            u, w = system.inflow_shift.shifted(u, w, q)
         return u, w, q, None
 
     def _paper_total(self, f, m, reference, u: float, w: float, q: float):
