@@ -413,6 +413,18 @@ def test_bus_with_uniform_inflow_reproduces_the_simulation(ros_env, ros_context)
     assert np.max(np.abs(plain.samples[0, :3] - bus[0, :3])) > 1e-3 * np.max(np.abs(bus[:, :3]))
 
 
+def test_bus_with_local_inflow_reproduces_the_simulation(ros_env, ros_context):
+    """The local cell field on the bus (every node's ``inflow`` parameter): the states equal the
+    in-process run's, and the field is in the run (the uniform model's orbit differs)."""
+    steps = 12 * SPW
+    script = [{"at_step": 2 * SPW, "values": {"dw_nd": 0.004, "dq_nd": 0.002}}]
+    bus, _ = _bus_run(ros_env, ros_context, steps, script, False, inflow="local")
+    ref = _simulated_run(build_setup("hoverfly", SPW, "midpoint", inflow="local"), steps, script)
+    _assert_same_run(bus, ref)
+    uniform = find_periodic_orbit(build_setup("hoverfly", SPW, "midpoint", inflow="uniform").system, scheme="coupled")
+    assert np.max(np.abs(uniform.samples[0, :3] - bus[0, :3])) > 1e-3 * np.max(np.abs(bus[:, :3]))
+
+
 def _model_parameters(**model):
     from rclpy.parameter import Parameter
     return [Parameter("insect", value="hoverfly"), Parameter("steps_per_wingbeat", value=SPW),
@@ -426,7 +438,7 @@ def test_aero_node_loads_are_the_simulations_for_each_model(ros_context):
     from insect_sim.graph.convert import longitudinal_loads_from_wrench
     from insect_sim.nodes.aero_node import AeroNode, breakdown_values, wrench_values
     from insect_sim.nodes.kinematics_node import KinematicsNode
-    for model in ({}, {"inflow": "uniform:1.2"}, {"aero": "paper_derivatives"}):
+    for model in ({}, {"inflow": "uniform:1.2"}, {"inflow": "local:1:8"}, {"aero": "paper_derivatives"}):
         aero = AeroNode(context=ros_context, parameter_overrides=_model_parameters(**model))
         kin = KinematicsNode(context=ros_context, parameter_overrides=_model_parameters(
             **{k: v for k, v in model.items() if k == "inflow"}))
