@@ -281,8 +281,10 @@ for case_id, spec, reason in (
         ('k-nan', 'local:nan', r'induced_power_factor'), ('k-empty', 'local::16', r'empty induced-power factor'),
         ('sectors-uniform', 'uniform:1:16', r"only 'local' takes a sector count"),
         ('sectors-text', 'local:1:x', r"sector count 'x' is not an integer"),
-        ('sectors-1', 'local:1:1', r'n_sectors must be an integer in \[2, 256\]'),
-        ('sectors-huge', 'local:1:100000', r'n_sectors must be an integer in \[2, 256\]')):
+        ('sectors-1', 'local:1:1', r'n_sectors must be an integer in \[2, 32\]'),
+        ('sectors-unresolved', 'local:1:64', r'n_sectors must be an integer in \[2, 32\] \(more sectors than '
+                                             r'the 120 cycle phases resolve are refused\), got 64'),
+        ('sectors-huge', 'local:1:100000', r'n_sectors must be an integer in \[2, 32\]')):
     add(f'analyze-inflow-{case_id}', ('analyze', '--insect', 'hoverfly', '--inflow', spec), rf'--inflow: .*{reason}')
 add('bench-analysis-inflow', ('bench', 'analysis', '--inflow', 'local:1:1'), r'--inflow: .*n_sectors')
 # --aero (insect_sim.dynamics.paper_loads): the paper's derivatives exist for the four paper insects only
@@ -294,9 +296,13 @@ add('simulate-aero-not-paper-insect', ('simulate', '--aero', 'paper_derivatives'
 add('simulate-aero-yaml-insect', ('simulate', '--aero', 'paper_derivatives', '--insect', str(HOVERFLY)),
     r"--aero paper_derivatives: the paper has no Table 3 for '.*hoverfly\.yaml'")
 add('simulate-aero-unknown', ('simulate', '--aero', 'cfd'), r"--aero: invalid choice: 'cfd'")
-# --inflow of the wingbeat-resolved commands: none or uniform[:K]
+# --inflow of the wingbeat-resolved commands: none, uniform[:K] or local[:K[:N]]
 for cmd in ('simulate', 'identify'):
-    add(f'{cmd}-inflow-local', (cmd, '--inflow', 'local'), r"--inflow: .*takes none or uniform")
+    add(f'{cmd}-inflow-local-sectors', (cmd, '--inflow', 'local:1:48'), r"--inflow: .*n_sectors must be an integer "
+                                                                        r"in \[2, 32\]")
+    add(f'{cmd}-inflow-local-k', (cmd, '--inflow', 'local:0.1'), r'--inflow: .*induced_power_factor')
+    add(f'{cmd}-inflow-local-with-paper', (cmd, '--inflow', 'local', '--aero', 'paper_derivatives', '--insect',
+                                           'hoverfly'), r"--inflow: .*paper's derivatives as they are")
     add(f'{cmd}-inflow-unknown', (cmd, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'")
     add(f'{cmd}-inflow-k', (cmd, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor')
     add(f'{cmd}-inflow-with-paper', (cmd, '--inflow', 'uniform', '--aero', 'paper_derivatives', '--insect',
@@ -305,7 +311,10 @@ for cmd in ('simulate', 'identify'):
 # --inflow / --aero of the bus graph (launch, demo): the same checks, before any process or file
 for cmd, base in (('launch', ('launch', '--no-estimator', '--quiet')), ('demo', ('demo', '--out', '{tmp}/d'))):
     keep = {'not_written': ('d',)} if cmd == 'demo' else {}
-    add(f'{cmd}-inflow-local', (*base, '--inflow', 'local'), r"--inflow: .*takes none or uniform", **keep)
+    add(f'{cmd}-inflow-local-sectors', (*base, '--inflow', 'local:1:48'),
+        r"--inflow: .*n_sectors must be an integer in \[2, 32\]", **keep)
+    add(f'{cmd}-inflow-local-with-paper', (*base, '--inflow', 'local', '--aero', 'paper_derivatives'),
+        r"--inflow: .*paper's derivatives as they are", **keep)
     add(f'{cmd}-inflow-unknown', (*base, '--inflow', 'sideways'), r"--inflow: .*unknown model 'sideways'", **keep)
     add(f'{cmd}-inflow-k', (*base, '--inflow', 'uniform:9'), r'--inflow: .*induced_power_factor', **keep)
     add(f'{cmd}-inflow-with-paper', (*base, '--inflow', 'uniform', '--aero', 'paper_derivatives'),
@@ -618,9 +627,8 @@ for node in NODES:
 # those that run the loads (the visualizer draws the geometry only and the flight controller's
 # design is docs/control.md's: neither declares a load model)
 for node in (n for n in NODES if n not in ('visualizer_node', 'flight_controller')):
-    add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
-        r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
-        how='node')
+    add(f'node-{node}-inflow-local-sectors', (node, '--ros-args', '-p', 'inflow:=local:1:64'),
+        r"ERROR.*parameter inflow: inflow 'local:1:64': n_sectors must be an integer in \[2, 32\]", how='node')
     add(f'node-{node}-inflow-k', (node, '--ros-args', '-p', 'inflow:=uniform:9'),
         r"ERROR.*parameter inflow: inflow 'uniform:9': induced_power_factor must be in \[0\.5, 3\]", how='node')
     add(f'node-{node}-inflow-number', (node, '--ros-args', '-p', 'inflow:=1.5'),
@@ -651,8 +659,8 @@ add('executable-dynamics-unknown-insect', ('dynamics_node', '--ros-args', '-p', 
     r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='executable')
 add('executable-kinematics-steps-4', ('kinematics_node', '--ros-args', '-p', 'steps_per_wingbeat:=4'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='executable')
-add('executable-aero-inflow-local', ('aero_node', '--ros-args', '-p', 'inflow:=local'),
-    r"ERROR.*parameter inflow: inflow 'local'", how='executable')
+add('executable-aero-inflow-local-sectors', ('aero_node', '--ros-args', '-p', 'inflow:=local:1:64'),
+    r"ERROR.*parameter inflow: inflow 'local:1:64'", how='executable')
 add('node-dynamics-script-not-json', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=nojson'),
     r'ERROR.*parameter disturbance_script: disturbance_script is not valid JSON', how='node')
 add('node-ros-args-not-yaml', ('dynamics_node', '--ros-args', '-p', 'disturbance_script:=[{'),

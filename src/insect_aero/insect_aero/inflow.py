@@ -68,8 +68,14 @@ DEFAULT_INDUCED_POWER_FACTOR = 1.0
 SOLVER_RESIDUAL_TOLERANCE = 1e-11
 SOLVER_STEP_TOLERANCE = 1e-13
 SOLVER_MAX_ITERATIONS = 60
-#: allowed stroke-sector counts of the local cells
-MIN_SECTORS, MAX_SECTORS = 2, 256
+#: allowed stroke-sector counts of the local cells. The cell thrust (L2) is a sum over the
+#: cycle-mean phases (cycle_means.DEFAULT_PHASES = 120) weighted by each node's hat weight, so a
+#: node needs phases inside its support (two sectors wide). Measured (hoverfly; phases on the
+#: least-covered node, and the largest change of Z_w, M_q, X_u, M_u from 120 to 240 phases):
+#: 32 sectors 4 phases, 0.2 %; 48 sectors 2 phases, 0.2 %; 64 sectors 2 phases, 1.2 %; 128
+#: sectors 0 phases, Z_w -0.67 against -0.82 (docs/physics.md). 32 keeps four phases on every
+#: node (48 keeps two, one phase from an empty node): above it, refused.
+MIN_SECTORS, MAX_SECTORS = 2, 32
 
 
 class InflowError(RuntimeError):
@@ -92,7 +98,8 @@ class InflowModel:
         if not (math.isfinite(k) and 0.5 <= k <= 3.0):
             raise ValueError(f"induced_power_factor must be in [0.5, 3] (Ellington's k ~ 1.1-1.2), got {k!r}")
         if not (isinstance(self.n_sectors, int) and MIN_SECTORS <= self.n_sectors <= MAX_SECTORS):
-            raise ValueError(f"n_sectors must be an integer in [{MIN_SECTORS}, {MAX_SECTORS}], got {self.n_sectors!r}")
+            raise ValueError(f"n_sectors must be an integer in [{MIN_SECTORS}, {MAX_SECTORS}] (more sectors than "
+                             f"the {DEFAULT_PHASES} cycle phases resolve are refused), got {self.n_sectors!r}")
 
     @property
     def active(self) -> bool:
