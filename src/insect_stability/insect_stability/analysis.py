@@ -161,8 +161,7 @@ def analyse_insect(insect: InsectParams | str, paper_name: str | None = None,
     t1 = time.perf_counter()
     derivative_result = compute_derivatives(insect, trim)
     derivatives = derivative_result.derivatives
-    # the closed forms take the air as a uniform shift: not the local model's cell field
-    terms = derivative_terms(insect, trim) if trim.inflow.name != "local" else None
+    terms = derivative_terms(insect, trim)
     control = compute_control_derivatives(insect, trim) if with_control else None
     t2 = time.perf_counter()
     timings["derivatives"] = t2 - t1

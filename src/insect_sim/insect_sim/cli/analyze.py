@@ -147,11 +147,13 @@ def terms_table(groups: list[list[HoverAnalysis]], markdown: bool) -> str:
             if t is None:
                 continue
             rb, cv = t.rotational_body_rate, t.rotational_chordwise_velocity
-            am, munk = t.added_mass_rotating_frame, t.added_mass_munk
+            am, munk, air = t.added_mass_rotating_frame, t.added_mass_munk, t.added_mass_munk_air
             rows.append([r.insect.name, _tag(r), _f(cv["Xq"], 2), _f(rb["Xq"], 2), _f(am["Xq"], 2),
-                         _f(cv["Mu"], 2), _f(munk["Mu"], 2), _f(cv["Mq"], 2), _f(rb["Mq"], 2)])
+                         _f(cv["Mu"], 2), _f(munk["Mu"], 2), _f(air["Mu"], 2), _f(cv["Mq"], 2), _f(rb["Mq"], 2),
+                         _f(air["Mq"], 2)])
     header = ["insect", "inflow", "Xq+ rot. v_c (R2)", "Xq+ rot. body q in Ω_s (R1)", "Xq+ a.m. −ω×P",
-              "Mu+ rot. v_c (R2)", "Mu+ a.m. Munk −V×P", "Mq+ rot. v_c (R2)", "Mq+ rot. body q (R1)"]
+              "Mu+ rot. v_c (R2)", "Mu+ a.m. Munk −V×P", "Mu+ a.m. air a×P (A2)", "Mq+ rot. v_c (R2)",
+              "Mq+ rot. body q (R1)", "Mq+ a.m. air a×P (A2)"]
     return _render("Closed-form terms of the rotational and added-mass parts at trim (docs/physics.md; "
                    "with an inflow model: induced velocity frozen)", header, rows, markdown)
 
