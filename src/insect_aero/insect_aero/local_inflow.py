@@ -37,6 +37,9 @@ same first derivatives in u, w, q and v, and the stability derivatives (tangents
 those of (L1). ``reversed_flow_thrust_fraction`` reports the share of the thrust in cells with
 the far air opposing and exceeding their induced flow.
 
+In the wingbeat-resolved simulation the field is linearised in the body state about trim
+(:class:`LinearisedField`, docs/physics.md (L4)-(L5)) and interpolated with the same weights.
+
 (L1a)-(L2) couple v_ij only to v_i,j-1 and v_i,j+1 (a sample's air comes from two neighbouring
 nodes; a strip's loads depend on its own air only), so the Jacobian is block-diagonal per strip
 and tridiagonal within: Newton's method with that Jacobian from three coloured finite

@@ -171,8 +171,8 @@ def check_aero(aero: str, insect_name: str) -> None:
 def with_load_model(system, trim, aero: str = "blade_element", paper_name: str | None = None,
                     scheme: str = "coupled", load_mode: str = DEFAULT_LOAD_STRATEGY):
     """The body + wing ``system`` of ``trim`` with the loads the simulation runs: the uniform or
-    local inflow when ``trim`` was solved with it (``with_uniform_inflow``, ``with_local_inflow``), the ``paper_derivatives``
-    loads about the blade-element periodic orbit of ``scheme``/``load_mode``. One construction
+    local inflow when ``trim`` was solved with it (``with_uniform_inflow``, ``with_local_inflow``),
+    the ``paper_derivatives`` loads about the blade-element periodic orbit of ``scheme``/``load_mode``. One construction
     for ``simulate``, ``identify`` and every node of the graph (``graph/sim_setup.py``), so the
     bus and the in-process runs integrate the same model."""
     check_aero(aero, paper_name or system.insect.name)

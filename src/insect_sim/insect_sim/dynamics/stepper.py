@@ -159,11 +159,11 @@ def strip_inputs(system: BodyWingSystem, stroke_rad: float, stroke_rate_rad_s: f
     function of the in-process loop and the aero node: (u, w) the strips see as the body
     velocity (V + v(x) n_up with the uniform inflow) and the per-strip air (the local field at
     this stroke angle, or None)."""
-    if system.inflow_shift is not None:
-        u, w = system.inflow_shift.shifted(u, w, q)
     air = None
     if system.local_inflow is not None:
         air = system.local_inflow.strip_air(stroke_rad, stroke_rate_rad_s, u, w, q)
+    if system.inflow_shift is not None:
+        u, w = system.inflow_shift.shifted(u, w, q)
     return u, w, air
 
 
