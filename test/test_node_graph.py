@@ -475,11 +475,14 @@ def test_estimator_reference_is_the_models_a(ros_context):
     insect = load_insect("hoverfly")
     expected = {"paper": paper_system_matrix("hoverfly", build_setup("hoverfly", SPW, "midpoint").scales),
                 "uniform": derivative_matrix(insect, solve_trim(insect, inflow=InflowModel("uniform")))[0],
+                "local": derivative_matrix(insect, solve_trim(insect, inflow=InflowModel("local")))[0],
                 "none": derivative_matrix(insect)[0]}
-    for key, model in (("paper", {"aero": "paper_derivatives"}), ("uniform", {"inflow": "uniform"}), ("none", {})):
+    for key, model in (("paper", {"aero": "paper_derivatives"}), ("uniform", {"inflow": "uniform"}),
+                       ("local", {"inflow": "local"}), ("none", {})):
         node = EstimatorNode(context=ros_context, parameter_overrides=_model_parameters(**model))
         try:
             assert np.allclose(node._derivative_analysis.system_matrix_nd, expected[key], rtol=1e-12, atol=0), key
         finally:
             node.destroy_node()
     assert not np.allclose(expected["uniform"], expected["none"], rtol=0.05)
+    assert not np.allclose(expected["local"], expected["uniform"], rtol=0.05)
