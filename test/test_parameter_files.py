@@ -58,13 +58,13 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
 def test_file_sections_reach_the_nodes_in_any_namespace(ros_context, namespace):
     """rcl applies a section "NAME" only to the node /NAME; the file's "/**/NAME" sections reach
     the graph's nodes in whatever namespace they run (read back from a node given the file)."""
-    from insect_sim.nodes.kinematics_node import KinematicsNode
+    from insect_sim.nodes.dynamics_node import DynamicsNode
     data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
-    node = KinematicsNode(context=ros_context, cli_args=[
+    node = DynamicsNode(context=ros_context, cli_args=[
         "--ros-args", "-r", f"__ns:={namespace}", "--params-file", str(CONFIG / "hover.yaml")])
     try:
         assert node.get_namespace() == namespace
-        assert data["/**/wing_kinematics"]["ros__parameters"]["use_sim_time"] is True
-        assert node.get_parameter("use_sim_time").value is True     # rclpy's default: False
+        assert data["/**/dynamics"]["ros__parameters"]["min_state_subscribers"] == 2
+        assert node.get_parameter("min_state_subscribers").value == 2     # the node's default: 1
     finally:
         node.destroy_node()

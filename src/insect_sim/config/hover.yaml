@@ -13,9 +13,8 @@
     inflow: none
 /**/wing_kinematics:
   ros__parameters:
-    use_sim_time: true      # it reads /clock: its ROS clock is the simulated time
     load_mode: midpoint
-    lead_steps: 2
+    lead_wingbeats: 1       # wingbeats published ahead of the stroboscopic state
     min_subscribers: 1
     controlled: false          # true: apply the flight controller's inputs (docs/control.md §6)
 /**/aero:
@@ -30,7 +29,7 @@
     load_mode: midpoint
     max_steps: 0
     min_state_subscribers: 2
-    min_clock_subscribers: 1
+    min_clock_subscribers: 0
     min_other_subscribers: 1
     standard_topics_every_n_steps: 4
     max_velocity_disturbance_nd: 0.05

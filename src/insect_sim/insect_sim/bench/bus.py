@@ -2,8 +2,9 @@
 side with the in-process coupled scheme at the same step count, and the real-time factor
 (simulated seconds per wall second), for the hoverfly and the hawkmoth.
 
-The bus figure is timed between the first and the last ``/clock`` message seen by a monitor
-node in this process (so node start-up, trim and periodic-orbit solving are not counted). The
+The bus figure is timed between the first and the last stroboscopic state (once per wingbeat)
+seen by a watcher node in this process (:mod:`insect_sim.bench.clock_watch`; so node start-up,
+trim and periodic-orbit solving are not counted). The
 transport limit (:mod:`insect_sim.bench.round_trip`) is measured after each run, in the same
 invocation, so the fraction of it compares figures taken under the same machine load.
 """
@@ -31,11 +32,10 @@ def bus_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> tup
         watch.stop()
     if result.exit_code != 0:
         raise RuntimeError(f"bus run failed: {result.message}")
-    if watch.count < 2:
-        raise RuntimeError(f"the run completed but this process's /clock watcher saw {watch.count} "
-                           "of its messages, so it cannot be timed (seen now and then, not understood: "
-                           "docs/node_graph.md); run the benchmark again")
-    return (watch.count - 1) / watch.seconds, watch.seconds
+    if watch.steps < steps_per_wingbeat:
+        raise RuntimeError(f"the run completed but this process's watcher saw {watch.count} stroboscopic "
+                           f"states of {wingbeats + 1}, so it cannot be timed")
+    return watch.steps / watch.seconds, watch.seconds
 
 
 def in_process_steps_per_s(insect: str, steps_per_wingbeat: int, wingbeats: int) -> float:

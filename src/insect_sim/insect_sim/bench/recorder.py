@@ -10,7 +10,7 @@ in messages/s and MB/s (payload bytes), with the ratio (b)/(a). Figures, never a
 :func:`measure_lockstep_overhead` times a lock-step run of the real node graph with and without
 the recorder (:func:`launcher_run_graph`: the launcher's hover graph for ``--overhead-wingbeats``
 wingbeats with the scripted disturbances; the lock-step time is from the first to the last
-``/clock`` seen by a watcher in this process, so process start-up is not counted) and prints the
+stroboscopic state seen by a watcher in this process, so process start-up is not counted) and prints the
 overhead beside the throughput figures.
 
 The publisher process is this module too (``python -m insect_sim.bench.recorder publish``),
@@ -375,7 +375,7 @@ def launcher_run_graph(insect: str = 'hoverfly', wingbeats: int = 21, steps_per_
     """A ``run_graph_callable`` for :func:`measure_lockstep_overhead`: the launcher's hover graph
     (kinematics, aero, dynamics, estimator; plus the recorder when given a path) for
     ``wingbeats`` wingbeats with the scripted identification disturbances; returns the
-    lock-step time (first to last /clock, seconds). Raises RuntimeError if the run fails."""
+    lock-step time (seconds, from the first to the last stroboscopic state seen). Raises RuntimeError if the run fails."""
     from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
 
     segment = max(3, (wingbeats - 1) // 4)
@@ -392,10 +392,11 @@ def launcher_run_graph(insect: str = 'hoverfly', wingbeats: int = 21, steps_per_
             watch.stop()
         if result.exit_code != 0:
             raise RuntimeError(f'lock-step run failed ({result.message}); last output:\n' + '\n'.join(tail[-10:]))
-        if watch.seconds is None or watch.count < wingbeats * steps_per_wingbeat:
-            raise RuntimeError(f'lock-step run: the watcher saw {watch.count} /clock messages of '
-                               f'{wingbeats * steps_per_wingbeat + 1}')
-        return watch.seconds
+        if watch.seconds is None or watch.steps < (wingbeats - 1) * steps_per_wingbeat:
+            raise RuntimeError(f'lock-step run: the watcher saw {watch.count} stroboscopic states of '
+                               f'{wingbeats + 1}')
+        # the lock-step time of the whole run, from the rate between the states seen
+        return watch.seconds * wingbeats * steps_per_wingbeat / watch.steps
 
     return run_graph
 

@@ -244,13 +244,12 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
         if controlled:
             nodes.append(FlightControllerNode(parameter_overrides=[*sim[:2], Parameter("design", value=args.controller),
                                                                    *control], **graph))
-        nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True),
-                                                      Parameter("controlled", value=controlled)], **graph),
+        nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("controlled", value=controlled)], **graph),
                   AeroNode(parameter_overrides=model, **graph)]
         if not args.no_estimator:
             nodes.append(EstimatorNode(parameter_overrides=model, **graph))
         dyn = [*model, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
-               Parameter("min_state_subscribers", value=1 + int(not args.no_estimator) + int(controlled)),
+               Parameter("min_state_subscribers", value=1 + int(not args.no_estimator)),
                Parameter("min_other_subscribers", value=int(not args.no_estimator))]
         nodes.append(DynamicsNode(parameter_overrides=dyn, **graph))
         return nodes

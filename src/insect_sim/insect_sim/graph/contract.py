@@ -20,6 +20,10 @@ TOPIC_CLOCK = "/clock"
 TOPIC_KINEMATICS = "wing_kinematics"
 TOPIC_LOADS = "aero_loads"
 TOPIC_STATE = "body_state"
+#: the body state of the first step of every wingbeat (phase 0), the same message as on
+#: ``body_state``: what the once-per-wingbeat readers wake on (the kinematics node's pacing, the
+#: flight controller), so that they do not wake every step
+TOPIC_STROBE = "stroboscopic_state"
 TOPIC_EVENTS = "disturbance_events"
 TOPIC_ODOM = "odom"
 TOPIC_WRENCH = "aero_wrench"

@@ -341,9 +341,10 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
 def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | None = None) -> list[str]:
     """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics
     (``clock_monitor``: a progress monitor on /clock that must see the run from step 0)."""
-    from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_MARKERS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF
-    readers = {TOPIC_STATE: ["aero"], TOPIC_CLOCK: ["wing_kinematics"], TOPIC_EVENTS: [], TOPIC_ODOM: [],
-               TOPIC_TF: []}
+    from insect_sim.graph.contract import (TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_MARKERS, TOPIC_ODOM, TOPIC_STATE,
+                                           TOPIC_STROBE, TOPIC_TF)
+    readers = {TOPIC_STATE: ["aero"], TOPIC_STROBE: ["wing_kinematics"], TOPIC_CLOCK: [], TOPIC_EVENTS: [],
+               TOPIC_ODOM: [], TOPIC_TF: []}
     if estimator:
         readers[TOPIC_STATE].append("stability_estimator")
         readers[TOPIC_EVENTS].append("stability_estimator")
@@ -383,7 +384,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                                            *(("--overwrite",) if overwrite else ()), "--namespace", namespace,
                                            "--ros-args", "-r", f"__node:={RECORDER_NODE_NAME}",
                                            "-r", f"__ns:={namespace}"), stop_last=True))
-    from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_STATE, TOPIC_WRENCH
+    from insect_sim.graph.contract import (TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_MARKERS, TOPIC_STROBE,
+                                           TOPIC_WRENCH)
     recorder = [RECORDER_NODE_NAME] if record else []
     controlled = controller != "off"
     if controlled:
@@ -396,7 +398,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
                                              **({"controlled": True} if controlled else {}),
-                                             "use_sim_time": True, "required_subscribers": [
+                                             "required_subscribers": [
             f"{TOPIC_KINEMATICS}={n}" for n in ["aero", *recorder]]}, namespace=namespace)))
     specs.append(NodeSpec("aero", node_command(
         "insect_sim.nodes.aero_node", {**sim, **model, "min_subscribers": 1 + rec, "required_subscribers": [
@@ -410,11 +412,11 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
                                                      namespace=namespace)))
     dyn = {**sim, **model, "max_steps": max_steps,
-           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers + int(controlled),
-           "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
+           "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
+           "min_clock_subscribers": rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
            "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor)
-           + ([f"{TOPIC_STATE}=flight_controller"] if controlled else []),
+           + ([f"{TOPIC_STROBE}=flight_controller"] if controlled else []),
            # the publishers of the graph, the visualizer's (latched, once) among them
            "required_publishers": [f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics",
                                    f"{TOPIC_MARKERS}=visualizer"],

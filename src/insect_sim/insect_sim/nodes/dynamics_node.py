@@ -43,7 +43,7 @@ from std_srvs.srv import Trigger
 
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS,
                                        SERVICE_RESET, TOPIC_CLOCK,
-                                       TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
+                                       TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_STROBE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
 from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
@@ -72,7 +72,7 @@ EXIT_DIVERGED = 5
 
 #: the graph's own nodes whose endpoints must be matched before step 0 (the launcher adds the
 #: estimator and its recorder): TOPIC=NODE
-DEFAULT_REQUIRED_SUBSCRIBERS = (f"{TOPIC_STATE}=aero", f"{TOPIC_CLOCK}=wing_kinematics")
+DEFAULT_REQUIRED_SUBSCRIBERS = (f"{TOPIC_STATE}=aero", f"{TOPIC_STROBE}=wing_kinematics")
 DEFAULT_REQUIRED_PUBLISHERS = (f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics")
 
 
@@ -125,8 +125,8 @@ class DynamicsNode(Node):
                                                "wall time to wait for the graph to be matched")
         self._min_state_subs = _int_param(self, "min_state_subscribers", 1, 0, 64,
                                           "subscribers of the body state to wait for (aero, estimator, recorder)")
-        self._min_clock_subs = _int_param(self, "min_clock_subscribers", 1, 0, 64,
-                                          "subscribers of /clock to wait for (kinematics, recorder)")
+        self._min_clock_subs = _int_param(self, "min_clock_subscribers", 0, 0, 64,
+                                          "subscribers of /clock to wait for (e.g. a recorder)")
         self._min_other_subs = _int_param(self, "min_other_subscribers", 0, 0, 64,
                                           "subscribers to wait for on the other topics (e.g. 1 with a recorder)")
         self._ack_timeout_s = _float_param(self, "shutdown_ack_timeout_s", 30.0, 0.0, 600.0,
@@ -179,6 +179,7 @@ class DynamicsNode(Node):
 
         self._pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, LOCKSTEP_QOS)
         self._pub_state = self.create_publisher(BodyState, TOPIC_STATE, LOCKSTEP_QOS)
+        self._pub_strobe = self.create_publisher(BodyState, TOPIC_STROBE, LOCKSTEP_QOS)
         self._pub_events = self.create_publisher(DisturbanceEvent, TOPIC_EVENTS, LOCKSTEP_QOS)
         self._pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, LOCKSTEP_QOS)
         self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
@@ -277,7 +278,7 @@ class DynamicsNode(Node):
                     if (have := self.count_publishers(topic)) < 1]
         if self._sub_wrench.subscription is None:
             missing.append(f"subscription of {wrench}: not created yet")
-        ours = {pub.topic_name: pub for pub in (self._pub_state, self._pub_clock, self._pub_events,
+        ours = {pub.topic_name: pub for pub in (self._pub_state, self._pub_strobe, self._pub_clock, self._pub_events,
                                                 self._pub_odom, self._pub_tf)}
         for topic, names in self._required_subs.items():
             if topic in ours:
@@ -326,9 +327,10 @@ class DynamicsNode(Node):
         self._publish_step(dev[0])
 
     def _publish_step(self, dev) -> None:
-        """Publish step k: the body state first (the aero node waits for it), then /clock (the
-        kinematics node runs ahead of it), then the decimated standard views. ``dev`` is the
-        deviation from the periodic orbit that the status check computed."""
+        """Publish step k: the body state first (the aero node waits for it), then /clock, at
+        phase 0 the same body state on the stroboscopic topic (the kinematics node runs a
+        wingbeat ahead of it), then the decimated standard views. ``dev`` is the deviation from
+        the periodic orbit that the status check computed."""
         s = self.setup
         k, spw = self._k, s.system.steps_per_wingbeat
         t = k * s.system.dt_s
@@ -337,11 +339,14 @@ class DynamicsNode(Node):
         sc = s.scales
         # BodyState in message order (graph/cdr.py FlatLayout): header, indices, phase, the SI
         # state, the non-dimensional state and time, the deviation, the status
-        self._pub_state.publish(self._state_layout.encode([
+        state = self._state_layout.encode([
             sec, nanosec, "body", k, k // spw, (k % spw) / spw, u, w, q, theta, x, z,
             sc.velocity_nd(u), sc.velocity_nd(w), sc.rate_nd(q), sc.length_nd(x), sc.length_nd(z),
-            sc.time_nd(t), *dev.tolist(), self._status]))
+            sc.time_nd(t), *dev.tolist(), self._status])
+        self._pub_state.publish(state)
         self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
+        if k % spw == 0:
+            self._pub_strobe.publish(state)
         if self._std_every and k % self._std_every == 0:
             self._publish_standard(stamp_from_seconds(t), self._y)
 
@@ -448,7 +453,7 @@ class DynamicsNode(Node):
         if signalled:
             return
         started = time.monotonic()
-        for pub in (self._pub_state, self._pub_clock, self._pub_events):
+        for pub in (self._pub_state, self._pub_strobe, self._pub_clock, self._pub_events):
             if not pub.wait_for_all_acked(rclpy.duration.Duration(seconds=self._ack_timeout_s)):
                 self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged within "
                                           f"{self._ack_timeout_s} s")

@@ -1,4 +1,4 @@
-"""Flight-controller node: the body state once per wingbeat -> the control inputs of a later
+"""Flight-controller node: the body state once per wingbeat (``stroboscopic_state``) -> the control inputs of a later
 wingbeat on ``/insect/flight_control`` (insect_msgs/FlightControl; docs/control.md §6).
 
 A thin adapter over :mod:`insect_stability.control_law`: the law is the sampled, delayed design
@@ -23,7 +23,7 @@ from insect_stability.control_design import DESIGNS
 from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
                                           MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
                                           check_dither, check_input_limit, control_update, initial_memory, make_law, startup_outputs)
-from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STATE
+from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STROBE
 from insect_sim.graph.convert import stamp_from_seconds
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes
@@ -75,7 +75,9 @@ class FlightControllerNode(Node):
                                  dither_seed)
         self._memory = initial_memory(self._law)
         self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
-        self._sub_state = LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
+        # the stroboscopic states only (phase 0, once per wingbeat): the law needs no other, and a
+        # reader of every body state would wake this process every step
+        self._sub_state = LateSubscription(self, BodyState, TOPIC_STROBE, self._on_state, LOCKSTEP_QOS)
         self._started = False
         z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
         self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "

@@ -1,10 +1,13 @@
 """Wing kinematics node: publishes the prescribed wing angles, rates and accelerations of every
 step on ``wing_kinematics`` (relative: in the node's namespace, ``/insect`` unless ``__ns`` is remapped).
 
-The motion is prescribed (it does not depend on the body state), so the node runs ``lead_steps``
-ahead of the simulated clock: when ``/clock`` reaches step k it publishes every step up to
-k + lead (the first ``/clock``, from the dynamics node once the whole graph is matched, releases
-steps 0 .. lead). Content is a pure function of the step index
+The motion is prescribed (it does not depend on the body state), so the node runs ahead of the
+simulation, paced once per wingbeat: on the stroboscopic state of wingbeat j (``stroboscopic_state``,
+the body state of step jN that the dynamics node publishes at phase 0) it publishes, in one burst,
+every step up to the end of wingbeat j + ``lead_wingbeats`` (the first one, from the dynamics node
+once the whole graph is matched, releases wingbeats 0 .. lead). It does not read ``/clock``: a
+reader of the per-step clock would wake this process every step, beside the lock-step's own two
+wake-ups (docs/node_graph.md, "Performance"). Content is a pure function of the step index
 (:func:`insect_aero.kinematics.wing_angles` at :func:`insect_sim.dynamics.stepper.kinematics_time_s`), so
 the pipelining changes timing, never values.
 
@@ -22,14 +25,13 @@ import numpy as np
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 
 from insect_aero.kinematics import wing_angles, wingbeat_phase
-from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_CONTROL, TOPIC_KINEMATICS,
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_STROBE,
                                        WING_STATE_FIELDS)
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import run_nodes, wait_for_subscribers
-from insect_msgs.msg import FlightControl, WingKinematics
+from insect_msgs.msg import BodyState, FlightControl, WingKinematics
 
 from insect_aero.kinematics import ControlInputs
 from insect_sim.dynamics.closed_loop import controlled_wingbeat_angles
@@ -39,16 +41,23 @@ from insect_sim.graph.convert import stamp_parts
 from insect_sim.graph.sim_setup import declare_simulation_parameters
 
 
+#: most wingbeats published ahead (a burst stays well inside the lock-step QoS's keep-all depth
+#: of 1000 at the default 64 steps per wingbeat)
+MAX_LEAD_WINGBEATS = 8
+
+
 class KinematicsNode(Node):
     def __init__(self, **kwargs):
         # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
         super().__init__("wing_kinematics", **{"namespace": DEFAULT_NAMESPACE, **kwargs})
         # the trim kinematics (of the inflow model); the loads are the aero node's
         self.setup = declare_simulation_parameters(self, loads=False)
-        self._lead = self.declare_parameter(
-            "lead_steps", 2, ParameterDescriptor(
-                description="steps published ahead of /clock (pipelining; values are unaffected)",
-                integer_range=[IntegerRange(from_value=1, to_value=64, step=1)], read_only=True)).value
+        self._lead_wingbeats = self.declare_parameter(
+            "lead_wingbeats", 1, ParameterDescriptor(
+                description=f"wingbeats published ahead of the one whose state came in on {TOPIC_STROBE} "
+                            "(pipelining; values are unaffected)",
+                integer_range=[IntegerRange(from_value=1, to_value=MAX_LEAD_WINGBEATS, step=1)],
+                read_only=True)).value
         self._min_subscribers = self.declare_parameter(
             "min_subscribers", 1, ParameterDescriptor(
                 description="matched subscriptions to wait for before the first publish", read_only=True)).value
@@ -66,18 +75,24 @@ class KinematicsNode(Node):
                         "kinematics)", read_only=True)).value
         self._next_step = 0
         self._last_wanted = -1
+        self._ready = False
         self._batch: dict[int, bytes] = {}
         # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
-        self._layout, self._clock_layout = FlatLayout(WingKinematics), FlatLayout(Clock)
+        self._layout, self._state_layout = FlatLayout(WingKinematics), FlatLayout(BodyState)
+        self._state_step = self._state_layout.index("step_index")
+        # the open-loop wing values of each phase (the same floats every wingbeat: kinematics_time_s)
+        self._phase_wing: dict[int, list[float]] = {}
         self._controls: dict[int, ControlInputs] = {}
         if self._controlled:
             self._sub_control = LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS)
-        self._sub_clock = LateSubscription(self, Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS, raw=True)
+        self._sub_strobe = LateSubscription(self, BodyState, TOPIC_STROBE, self._on_strobe, LOCKSTEP_QOS, raw=True)
 
     def _publish_until(self, last_step: int) -> None:
         if self._max_steps:
             last_step = min(last_step, self._max_steps)
         self._last_wanted = max(self._last_wanted, last_step)
+        if self._next_step <= self._last_wanted and not self._ready:
+            self._wait_for_readers()
         while self._next_step <= self._last_wanted:
             if self._next_step not in self._batch:
                 if not self._controlled:
@@ -87,6 +102,26 @@ class KinematicsNode(Node):
             self._pub.publish(self._batch.pop(self._next_step))
             self._next_step += 1
 
+    def _wait_for_readers(self) -> None:
+        """Before the first message: the matched subscribers, by count and by name."""
+        if not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
+            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {self._pub.topic_name}")
+        for why in wait_for_named_subscribers(self, [self._pub], self._required, 30.0):
+            self.get_logger().error(f"not matched: {why}")
+        self._ready = True
+
+    def _wing_values(self, step: int) -> list[float]:
+        """The open-loop wing values of ``step`` in WingState order: the angles at the sample
+        time reduced to the first wingbeat, each phase computed alone, as the in-process loop
+        does, so the values agree exactly (and are the same floats every wingbeat)."""
+        s = self.setup
+        phase_index = step % s.system.steps_per_wingbeat
+        wing = self._phase_wing.get(phase_index)
+        if wing is None:
+            angles = wing_angles(s.system.kinematics, kinematics_time_s(s.system, step, s.load_mode))
+            wing = self._phase_wing[phase_index] = [float(getattr(angles, attr)[0]) for _field, attr in WING_STATE_FIELDS]
+        return wing
+
     def _prepare_batch(self, first: int, size: int = 256) -> None:
         """Messages of steps first .. first+size-1, built ahead of time (off the critical
         path of the step they belong to)."""
@@ -94,13 +129,9 @@ class KinematicsNode(Node):
         dt = s.system.dt_s
         steps = np.arange(first, first + size)
         t_sample = np.array([load_sample_time(k * dt, dt, s.load_mode) for k in steps.tolist()])
-        # the angles at the sample time reduced to the first wingbeat (the same floats every
-        # wingbeat); each computed alone, as the in-process loop does, so the values agree exactly
-        angles = [wing_angles(s.system.kinematics, kinematics_time_s(s.system, k, s.load_mode))
-                  for k in steps.tolist()]
         phase = wingbeat_phase(s.system.kinematics, t_sample)
         for i, k in enumerate(steps.tolist()):
-            wing = [float(getattr(angles[i], attr)[0]) for _field, attr in WING_STATE_FIELDS]
+            wing = self._wing_values(k)
             # WingKinematics in message order: header, indices, phase, time, right and left wing
             self._batch[k] = self._layout.encode([*stamp_parts(k * dt), "body", k, k // s.system.steps_per_wingbeat,
                                                   float(phase[i]), float(t_sample[i]), *wing, *wing])
@@ -129,16 +160,11 @@ class KinematicsNode(Node):
         if self._last_wanted >= 0:
             self._publish_until(self._last_wanted)
 
-    def _on_clock(self, data: bytes) -> None:
-        if self._next_step == 0 and not wait_for_subscribers(self, [(self._pub, self._min_subscribers)], 30.0):
-            self.get_logger().error(f"fewer than {self._min_subscribers} subscribers on {self._pub.topic_name}")
-        if self._next_step == 0:
-            for why in wait_for_named_subscribers(self, [self._pub], self._required, 30.0):
-                self.get_logger().error(f"not matched: {why}")
-        sec, nanosec = self._clock_layout.decode(data)
-        t = sec + nanosec * 1e-9
-        step = int(round(t / self.setup.system.dt_s))
-        self._publish_until(step + self._lead)
+    def _on_strobe(self, data: bytes) -> None:
+        """The state at the start of wingbeat j: every step through wingbeat j + lead may go out."""
+        n = self.setup.system.steps_per_wingbeat
+        wingbeat = self._state_layout.decode(data)[self._state_step] // n
+        self._publish_until((wingbeat + 1 + self._lead_wingbeats) * n - 1)
 
 
 def main(args=None) -> int:
