@@ -674,6 +674,9 @@ add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
 add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', 'controlled:=maybe'),
     r'ERROR.*parameter controlled: ', how='node')
+for value in ('0', '9', 'abc'):
+    add(f'node-kinematics-lead-wingbeats-{value}', ('kinematics_node', '--ros-args', '-p', f'lead_wingbeats:={value}'),
+        r'ERROR.*parameter lead_wingbeats: ', how='node')
 FC = ('flight_controller', '--ros-args', '-p')
 for param, value, reason in (
         ('design', 'pid', r"'pid' is not one of paper, lqr"),

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from insect_sim.graph.contract import (qualified, LOCKSTEP_QOS, SERVICE_INJECT, TOPIC_CLOCK, TOPIC_IDENTIFIED,
-                                     TOPIC_STATE)
+                                     TOPIC_KINEMATICS, TOPIC_STATE, TOPIC_STROBE)
 from insect_sim.graph.launcher import SCRIPT_WEIGHTS, Launcher, hover_graph, ros_param
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, apply_request, parse_request
 from insect_sim.dynamics.orbit import find_periodic_orbit
@@ -206,6 +206,18 @@ def test_two_recorded_runs_are_identical(ros_env, ros_domains, tmp_path):
     assert [r[0] for r in runs[0]] == list(range(steps + 1))
     assert runs[0] == runs[1]
     first, second = payloads
+    # the kinematics go out a wingbeat at a time, ahead of the run: still every step's message
+    # once, in order, none past the run's last step
+    from insect_msgs.msg import BodyState, WingKinematics
+    from insect_sim.graph.cdr import FlatLayout
+    kin, state = FlatLayout(WingKinematics), FlatLayout(BodyState)
+    kin_steps = [kin.decode(data)[kin.index("step_index")] for _, data in first[qualified(TOPIC_KINEMATICS)]]
+    assert kin_steps == list(range(steps + 1))
+    # the stroboscopic state is the body state of every phase-0 step, the same bytes
+    strobe = first[qualified(TOPIC_STROBE)]
+    by_step = {state.decode(data)[state.index("step_index")]: (t, data) for t, data in first[qualified(TOPIC_STATE)]}
+    assert [state.decode(data)[state.index("step_index")] for _, data in strobe] == list(range(0, steps + 1, SPW))
+    assert strobe == [by_step[k] for k in range(0, steps + 1, SPW)]
     assert sorted(first) == sorted(second)
     assert len(first[qualified(TOPIC_IDENTIFIED)]) >= 5, {t: len(m) for t, m in first.items()}
     differing = {}
