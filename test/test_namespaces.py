@@ -156,7 +156,7 @@ def test_nodes_started_by_hand_with_a_namespace_remap(ros_env, ros_context, chil
     # the probe's body-state reader is named, so step 0 waits for it (then it sees every state)
     dynamics = child_process(str(lib / "dynamics_node"), *common, "-p", f"max_steps:={steps}",
                              *ros_param("required_subscribers", ["body_state=aero", "body_state=hand_probe",
-                                                                 "/clock=wing_kinematics"]),
+                                                                 "stroboscopic_state=wing_kinematics"]),
                              *ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("step_timeout_s", HANG_GUARD_S))
     others = [child_process(str(lib / name), *common, *extra) for name, extra in (
         ("kinematics_node", ("-p", f"max_steps:={steps}")), ("aero_node", ()))]

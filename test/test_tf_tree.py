@@ -32,7 +32,7 @@ def _specs():
     for s in specs:
         extra = ()
         if s.name == "dynamics":
-            extra = (*ros_param("required_subscribers", ["/insect/body_state=aero", "/clock=wing_kinematics",
+            extra = (*ros_param("required_subscribers", ["/insect/body_state=aero", "/insect/stroboscopic_state=wing_kinematics",
                                                          f"{TOPIC_TF}={PROBE}"]),
                      *ros_param("startup_timeout_s", HANG_GUARD_S),
                      *ros_param("shutdown_ack_timeout_s", HANG_GUARD_S))
