@@ -73,11 +73,13 @@ def _shape(marker) -> Shape | None:
 
 
 def state_topic_of(bag: BagReader, state_topic: str | None) -> str:
-    """The body-state topic: the one given (it must exist), else the bag's only BodyState topic."""
+    """The body-state topic: the one given (it must exist), else the bag's only BodyState topic
+    of every step (a graph's ``stroboscopic_state`` holds the same states at phase 0 only)."""
+    from insect_sim.graph.contract import TOPIC_STROBE
     if state_topic is not None:
         bag.check_topics([state_topic])
         return state_topic
-    found = topics_of_type(bag, STATE_TYPE)
+    found = [t for t in topics_of_type(bag, STATE_TYPE) if t.rsplit("/", 1)[-1] != TOPIC_STROBE]
     if not found:
         listing = "; ".join(f"{t} ({i.type_name})" for t, i in sorted(bag.topics.items()))
         raise BagError(f"{bag.path}: no {STATE_TYPE} topic in the bag; its topics are: {listing or '(none)'}")
