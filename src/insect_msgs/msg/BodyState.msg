@@ -33,3 +33,9 @@ string STATUS_OK="ok"
 string STATUS_NONLINEAR="nonlinear"
 string STATUS_DIVERGED="diverged"
 string status              # one of the STATUS_* values
+
+# DisturbanceEvent messages the dynamics node has published up to and including this step (their
+# effective_step <= step_index). Events and states travel on different topics, whose arrival
+# order a reader cannot rely on: a reader that needs a step's events holds the state until it
+# has this many events (the estimator does).
+uint32 events_applied

@@ -169,6 +169,7 @@ class DynamicsNode(Node):
         self._y = np.array(self._orbit.samples[0], dtype=float)
         self._pending: dict[int, list[tuple[int, DisturbanceRequest]]] = {}
         self._next_event_id = 1
+        self._events_applied = 0        # BodyState.events_applied: the events published so far
         self._dev = np.zeros(4)
         with parameter_value("disturbance_script"):    # a bad script: one ERROR line, exit 2
             for step, names, values, desc in parse_script(script):
@@ -263,6 +264,7 @@ class DynamicsNode(Node):
             ev.header.stamp = stamp_from_seconds(t)
             ev.header.frame_id = "body"
             self._pub_events.publish(ev)
+            self._events_applied += 1
 
     # ---------------------------------------------------------------- stepping
     def missing_endpoints(self) -> list[str]:
@@ -338,11 +340,11 @@ class DynamicsNode(Node):
         u, w, q, theta, x, z = self._y.tolist()
         sc = s.scales
         # BodyState in message order (graph/cdr.py FlatLayout): header, indices, phase, the SI
-        # state, the non-dimensional state and time, the deviation, the status
+        # state, the non-dimensional state and time, the deviation, the status, the event count
         state = self._state_layout.encode([
             sec, nanosec, "body", k, k // spw, (k % spw) / spw, u, w, q, theta, x, z,
             sc.velocity_nd(u), sc.velocity_nd(w), sc.rate_nd(q), sc.length_nd(x), sc.length_nd(z),
-            sc.time_nd(t), *dev.tolist(), self._status])
+            sc.time_nd(t), *dev.tolist(), self._status, self._events_applied])
         self._pub_state.publish(state)
         self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
         if k % spw == 0:

@@ -36,6 +36,7 @@ if "numpy" not in sys.modules:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import math
+from collections import deque
 
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -219,7 +220,10 @@ class EstimatorNode(Node):
         else:
             self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
         self._pub_derivatives = self.create_publisher(StabilityReport, TOPIC_DERIVATIVE_MODES, LATCHED_QOS)
-        self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS),
+        self._held: deque[BodyState] = deque()
+        self._events_received: list[int] = []     # effective steps, in the order published
+        self._events_used = 0
+        self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state_received, LOCKSTEP_QOS),
                       LateSubscription(self, DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS))
         if controlled:
             self._subs += (LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS),)
@@ -234,9 +238,30 @@ class EstimatorNode(Node):
                                f"(U/c): {np.round(self._derivative_analysis.eigenvalues_uc, 5).tolist()}")
 
     def _on_event(self, msg: DisturbanceEvent) -> None:
-        self._estimator.add_event(msg.effective_step)
+        self._events_received.append(int(msg.effective_step))
+        self._release_held()
+
+    def _take_event(self, effective_step: int) -> None:
+        self._estimator.add_event(effective_step)
         if self._closed_loop is not None:
-            self._closed_loop.add_event(msg.effective_step)
+            self._closed_loop.add_event(effective_step)
+
+    def _on_state_received(self, msg: BodyState) -> None:
+        self._held.append(msg)
+        self._release_held()
+
+    def _release_held(self) -> None:
+        """Use the states in step order, each once every event up to its step is in and no later
+        one (``events_applied``): the events come on their own topic, and which of a step's event
+        and state a reader gets first is not defined, so an estimate never depends on it (the
+        offline replay, insect_stability.offline.replay, uses the same step order)."""
+        while self._held and self._held[0].events_applied <= len(self._events_received):
+            msg = self._held.popleft()
+            while (self._events_used < len(self._events_received)
+                   and self._events_received[self._events_used] <= msg.step_index):
+                self._take_event(self._events_received[self._events_used])
+                self._events_used += 1
+            self._on_state(msg)
 
     # ------------------------------------------------------------ with a flight controller
     def _check_law(self, wingbeat: int) -> None:

@@ -44,15 +44,17 @@ def infer_steps_per_wingbeat(states: StateStream) -> int:
 
 def replay(streams: BagStreams, estimator: OnlineEstimator, spw: int, every_wingbeat: bool):
     """Feed the estimator as the node does (the deviation from the periodic orbit of every body
-    state, ``du_nd``, ``dw_nd``, ``dq_nd``, ``dtheta_rad``, and the events); (stamp_ns, estimate)
-    of each estimate it made."""
+    state, ``du_nd``, ``dw_nd``, ``dq_nd``, ``dtheta_rad``, and the events) in step order, a
+    step's events before its state, whatever order the bag received them in (the node holds a
+    state until the events up to its step are in: BodyState.events_applied); (stamp_ns,
+    estimate) of each estimate it made."""
     st = streams.states
-    merged = [(int(o), 0, i) for i, o in enumerate(st.order)]
-    merged += [(e.order, 1, e) for e in streams.events]
-    merged.sort(key=lambda t: t[0])
+    merged = [(int(st.step[i]), 1, int(o), i) for i, o in enumerate(st.order)]
+    merged += [(int(e.effective_step), 0, e.order, e) for e in streams.events]
+    merged.sort(key=lambda t: t[:3])
     out = []
-    for _order, kind, item in merged:
-        if kind == 1:
+    for _step, kind, _order, item in merged:
+        if kind == 0:
             estimator.add_event(item.effective_step)
             continue
         i = item
