@@ -185,3 +185,41 @@ def command_main(prog: str, module, argv: list[str] | None = None) -> int:
     module.add_arguments(parser)
     args = parser.parse_args(remove_ros_args(argv)[1:])
     return module.run(args, ros_args=argv)
+
+
+def take_queued(node, *, max_s: float) -> tuple[int, bool]:
+    """Take, without waiting, every message the node's subscriptions hold, one per subscription
+    in turn, and run its callback; a subscription is done the first time its queue is empty, so
+    everything received before the call is taken however long the callbacks take (a time-capped
+    spin lost the tail of a burst on a loaded machine). Returns (messages taken, complete);
+    ``complete`` is false if max_s ran out first (a publisher faster than the callbacks)."""
+    pending = list(node.subscriptions)
+    taken, started = 0, time.monotonic()
+    while pending:
+        if time.monotonic() - started > max_s:
+            return taken, False
+        still = []
+        for subscription in pending:
+            with subscription.handle:
+                message_info = subscription.handle.take_message(subscription.msg_type,
+                                                                subscription.raw)
+            if message_info is None:
+                continue
+            subscription.callback(message_info[0])
+            taken += 1
+            still.append(subscription)
+        pending = still
+    return taken, True
+
+
+def wait_acked(publishers, timeout_s: float) -> bool:
+    """Poll ``wait_for_all_acked`` with short waits (one long wait can overrun a lot here)."""
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + timeout_s
+    pending = list(publishers)
+    while pending:
+        pending = [p for p in pending
+                   if not p.wait_for_all_acked(Duration(nanoseconds=20_000_000))]
+        if pending and time.monotonic() > deadline:
+            return False
+    return True

@@ -48,7 +48,7 @@ from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_CLOSED_LOOP, TOPIC_CONTROL,
                                        TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.endpoints import LateSubscription
-from insect_sim.graph.process import ParameterError, parameter_value, run_nodes
+from insect_sim.graph.process import ParameterError, parameter_value, run_nodes, take_queued, wait_acked
 from insect_sim.graph.sim_setup import declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
 from insect_sim.dynamics.paper_loads import check_aero, simulation_inflow
 from insect_sim.dynamics.rigid_body_check import reference_matrix
@@ -129,6 +129,10 @@ def declare_control_law(node: Node, insect: str) -> ControlLaw:
     with parameter_value("design", ControlLawError):
         return make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg), seed)
 
+
+#: hang guards of the shutdown (not speeds): taking what is queued, and the reports' delivery
+SHUTDOWN_TAKE_GUARD_S = 60.0
+SHUTDOWN_ACK_GUARD_S = 10.0
 
 NO_DITHER_NOTE = ("no dither: the inputs are the law's function of the states, so the open-loop A is not "
                   "identifiable from this run (a_absorbed_nd is logm(Phi)/T with the u_{k+1} term absorbed, "
@@ -320,6 +324,19 @@ class EstimatorNode(Node):
             estimate, self._law, self._insect.name, stamp, self._law_verified, self.diverged_at is None),
             serialize_message))
         self.last_closed_loop = estimate
+
+    def on_shutdown(self, signalled: bool = False) -> None:
+        """Use what the subscriptions still hold, then let the reports reach their readers: the
+        launcher stops the estimator as soon as the dynamics node has finished, when the last
+        states (and their reports) may still be queued here; the recorder stops after it."""
+        taken, complete = take_queued(self, max_s=SHUTDOWN_TAKE_GUARD_S)
+        if not complete:
+            self.get_logger().warning(f"still taking messages after {SHUTDOWN_TAKE_GUARD_S:g} s; "
+                                      f"stopped with {taken} taken")
+        publishers = [p for p in (getattr(self, "_pub_identified", None), getattr(self, "_pub_closed", None))
+                      if p is not None]
+        if not wait_acked(publishers, SHUTDOWN_ACK_GUARD_S):
+            self.get_logger().warning(f"not every report was acknowledged within {SHUTDOWN_ACK_GUARD_S:g} s")
 
     def _on_diverged(self, msg: BodyState) -> None:
         """The run diverged: the estimate is not converged, whatever the fit said before (the

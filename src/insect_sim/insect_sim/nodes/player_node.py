@@ -31,6 +31,7 @@ import time
 
 from insect_sim.cli.arguments import int_range, positive_float
 from insect_sim.graph.contract import TOPIC_CLOCK
+from insect_sim.graph.process import wait_acked
 from insect_sim.recording import bag_io
 from insect_sim.recording.qos import playback_qos, profiles_from_yaml
 
@@ -75,19 +76,6 @@ def publish_blocking(publisher, message, deadline: float) -> None:
             if time.monotonic() > deadline:
                 raise TimeoutError(f'{publisher.topic_name}: {error}') from None
             time.sleep(0.001)
-
-
-def wait_acked(publishers, timeout_s: float) -> bool:
-    """Poll ``wait_for_all_acked`` with short waits (one long wait can overrun a lot here)."""
-    from rclpy.duration import Duration
-    deadline = time.monotonic() + timeout_s
-    pending = list(publishers)
-    while pending:
-        pending = [p for p in pending
-                   if not p.wait_for_all_acked(Duration(nanoseconds=20_000_000))]
-        if pending and time.monotonic() > deadline:
-            return False
-    return True
 
 
 def _normalised(definition: str) -> list[str]:

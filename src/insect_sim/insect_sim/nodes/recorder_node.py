@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 from insect_sim.cli.arguments import int_range, namespace, positive_float
 from insect_sim.graph.contract import TOPIC_CLOCK, TOPIC_TF, TOPIC_TF_STATIC, clock_topic
-from insect_sim.graph.process import NodeSession, StopFlag
+from insect_sim.graph.process import NodeSession, StopFlag, take_queued
 from insect_sim.recording import bag_io, schemas
 from insect_sim.recording.qos import QosValues, profiles_to_yaml, recording_qos
 
@@ -243,31 +243,6 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             self.last_message_monotonic = time.monotonic()
 
     return RecorderNode()
-
-
-def take_queued(node, *, max_s: float) -> tuple[int, bool]:
-    """Take, without waiting, every message the node's subscriptions hold, one per subscription
-    in turn, and run its callback; a subscription is done the first time its queue is empty, so
-    everything received before the call is taken however long the callbacks take (a time-capped
-    spin lost the tail of a burst on a loaded machine). Returns (messages taken, complete);
-    ``complete`` is false if max_s ran out first (a publisher faster than the callbacks)."""
-    pending = list(node.subscriptions)
-    taken, started = 0, time.monotonic()
-    while pending:
-        if time.monotonic() - started > max_s:
-            return taken, False
-        still = []
-        for subscription in pending:
-            with subscription.handle:
-                message_info = subscription.handle.take_message(subscription.msg_type,
-                                                                subscription.raw)
-            if message_info is None:
-                continue
-            subscription.callback(message_info[0])
-            taken += 1
-            still.append(subscription)
-        pending = still
-    return taken, True
 
 
 def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=(),
