@@ -19,8 +19,9 @@ def test_one_parameter_file_and_the_insect_is_an_argument():
     assert sorted(p.name for p in CONFIG.glob("*.yaml")) == ["hover.yaml"]
     data = yaml.safe_load((CONFIG / "hover.yaml").read_text())
     assert data["/**"]["ros__parameters"]["insect"] == "hoverfly"
-    # the launch file gives every node the file and then the insect argument (which wins)
-    assert '"hover.yaml"' in LAUNCH.read_text() and '[params, {"insect": insect}]' in LAUNCH.read_text()
+    # the launch file gives every node the file, then its parameters in the graph, the insect
+    # argument among them (test_launch_file.py: the nodes have them)
+    assert '"hover.yaml"' in LAUNCH.read_text()
 
 
 @pytest.mark.parametrize("insect", BUILTIN_INSECTS)

@@ -19,6 +19,8 @@ import sys
 import threading
 import time
 
+from insect_stability.control_design import DESIGNS
+
 from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
                                       finite_float, int_range, namespace, positive_float)
 from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
@@ -54,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     parser.add_argument("--timeout", type=positive_float, default=None, help="give up after this many seconds")
-    parser.add_argument("--controller", choices=("off", "paper", "lqr"), default="off",
+    parser.add_argument("--controller", choices=("off", *DESIGNS), default="off",
                         help="flight controller: the sampled design of `insect-hover control` (default off)")
     parser.add_argument("--controller-delay", type=int_range(1, 8), default=1, metavar="WINGBEATS",
                         help="the controller's sensory delay in wingbeats, 1-8 (default 1)")
@@ -70,7 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "default %(default)s)")
 
 
-def _check(args) -> dict:
+def check_options(args) -> dict:
     """Every check of the options, before any process starts; raises a domain error. Returns
     the flight controller's parameters (:func:`controller_options`)."""
     from insect_aero.insects import load_insect
@@ -135,6 +137,16 @@ def controller_options(args) -> dict:
     except ControlLawError as exc:
         raise UsageError(f"--controller {args.controller}: {exc}") from None
     return options
+
+
+def graph_specs(args, options: dict, script=(), max_steps: int = 0, clock_monitor: str | None = None):
+    """The node specs of the graph these options start (graph/launcher.hover_graph; ``options``
+    from :func:`check_options`; max_steps 0: until stopped). hover.launch.py starts this graph
+    too (cli/launch_file.py)."""
+    return hover_graph(args.insect, args.steps_per_wingbeat, max_steps, list(script), record=args.record,
+                       overwrite=args.overwrite, estimator=not args.no_estimator,
+                       clock_monitor=clock_monitor, namespace=args.namespace, inflow=args.inflow,
+                       aero=args.aero, controller=args.controller, controller_options=options)
 
 
 def plan(args):
@@ -262,17 +274,14 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    options = _check(args)
+    options = check_options(args)
     script, max_steps = plan(args)
     if args.single_process:
         return run_single_process(args, script, max_steps, options)
     from insect_aero.insects import load_insect
     insect = load_insect(args.insect)
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
-                        overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME, namespace=args.namespace, inflow=args.inflow,
-                        aero=args.aero, controller=args.controller, controller_options=options)
+    specs = graph_specs(args, options, script, max_steps, clock_monitor=MONITOR_NODE_NAME)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True), args.namespace)

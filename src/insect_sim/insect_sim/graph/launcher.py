@@ -64,6 +64,27 @@ def ros_param(name: str, value) -> tuple[str, str]:
     return ("-p", f"{name}:={text}")
 
 
+def ros_params_of(argv) -> dict:
+    """The ``-p name:=value`` parameters of a node command, as values: the inverse of :func:`ros_param`
+    (which quotes every string and every list item, so an unquoted scalar is a bool or a number)."""
+    import yaml
+    out = {}
+    for flag, rule in zip(argv, argv[1:]):
+        if flag != "-p":
+            continue
+        name, _, text = rule.partition(":=")
+        if text in ("true", "false"):
+            out[name] = text == "true"
+        elif text.startswith(("'", "[")):
+            out[name] = yaml.safe_load(text)
+        else:
+            try:
+                out[name] = int(text)
+            except ValueError:
+                out[name] = float(text)
+    return out
+
+
 #: run before the node's own program (``python -c`` then exec, so no Python code runs between
 #: fork and exec in the launcher's threaded interpreter, which a ``preexec_fn`` would do): ask the
 #: kernel for SIGTERM when the launcher's thread dies; if it died before that, stop at once
