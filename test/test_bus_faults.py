@@ -7,7 +7,9 @@
 - SIGINT to the recorder under ``launch --record``: it finalises and exits while the graph runs;
 - another subscriber on the domain does not let step 0 go before the launcher's own recorder;
 - a diverged run ends non-zero with one ERROR; ``reset_on_divergence`` and ``reset_to_trim`` keep
-  a run going.
+  a run going;
+- a reader killed mid-run keeps the dynamics node in its final wait for acknowledgement longer
+  than the stall timeout: the launcher does not call that a stall (exit 0).
 
 Each test ends on steps and events; the deadlines only guard against hangs. Every PID a test
 starts (directly or through the launcher) is gone at its end.
@@ -264,3 +266,45 @@ def test_reset_on_divergence_and_reset_to_trim_keep_a_run_going(ros_env, ros_con
     errors = [line for line in lines if line.startswith("[dynamics]") and "ERROR" in line and "diverged" in line]
     assert not errors, errors
     assert any("reset to the periodic orbit (reset_on_divergence)" in line for line in lines)
+
+
+def test_no_stall_report_while_the_dynamics_node_waits_for_a_dead_readers_acknowledgement(ros_env, child_process,
+                                                                                          tmp_path):
+    """After its last step the dynamics node waits up to shutdown_ack_timeout_s for every reader
+    to acknowledge; a reader killed mid-run never does (its long lease keeps it matched). No step
+    comes in that wait, which is longer than the launcher's stall timeout here, yet it is no
+    stall: the run ends complete (exit 0), after the node's own warning."""
+    import sys
+
+    sys.path.insert(0, "test/bus_tools")
+    from reader import LONG_LEASE_PROFILE
+
+    from insect_sim.graph.launcher import ros_param
+    steps, stall_s, ack_s = 8 * SPW, 10.0, 30.0
+    profile = tmp_path / "long_lease.xml"
+    profile.write_text(LONG_LEASE_PROFILE)
+    reader = child_process("test/bus_tools/reader.py", "--name", "dead_reader", "--announce-step", str(steps // 2),
+                           env={**ros_env, "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)})
+    specs = hover_graph("hoverfly", SPW, steps, [], estimator=False, extra_state_subscribers=1,
+                        step_timeout_s=HANG_GUARD_S)
+    guards = (*ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("shutdown_ack_timeout_s", ack_s))
+    specs = [s if s.name != "dynamics" else type(s)(s.name, s.argv + guards, s.ends_run, s.stop_last) for s in specs]
+    lines = []
+    launcher = Launcher(specs, env=ros_env, echo=lines.append, stall_timeout_s=stall_s, stop_timeout_s=HANG_GUARD_S)
+    box = {}
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
+                              daemon=True)
+    thread.start()
+    try:
+        while not re.search(r"(?m)^at \d+", reader.output()):
+            assert thread.is_alive(), (box["result"].message, lines[-10:])   # the run ended before
+            thread.join(0.05)
+        reader.send(signal.SIGKILL)
+        thread.join(HANG_GUARD_S)
+    finally:
+        if thread.is_alive():
+            launcher.stop()
+    result = box["result"]
+    assert result.exit_code == 0, (result.message, lines[-10:])
+    # the wait was there and longer than the stall timeout: the node gave up on the dead reader
+    assert any(f"not every subscriber acknowledged within {ack_s}" in line for line in lines), lines[-10:]

@@ -137,3 +137,22 @@ def __getattr__(name: str):
         globals().update(_qos_profiles())
         return globals()[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+#: the dynamics node's log line once its run is over and it waits for its readers to acknowledge
+#: the last messages (no step comes in that wait), with the longest the wait can take; the
+#: launcher reads it from the node's output and does not report that wait as a stall
+FINAL_WAIT_PREFIX = "run over: waiting for every subscriber to acknowledge, at most "
+
+
+def final_wait_line(bound_s: float) -> str:
+    return f"{FINAL_WAIT_PREFIX}{bound_s:g} s"
+
+
+def final_wait_bound_s(line: str) -> float | None:
+    """The bound of a :func:`final_wait_line` in a line of output (None: not that line)."""
+    _, found, rest = line.partition(FINAL_WAIT_PREFIX)
+    try:
+        return float(rest.split()[0]) if found else None
+    except (ValueError, IndexError):
+        return None

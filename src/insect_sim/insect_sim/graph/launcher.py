@@ -11,7 +11,8 @@ the simulated time and exits after ``max_steps``). Faults leave nothing behind a
   recorder finalises its file on that SIGTERM;
 - the heartbeat (:class:`StepHeartbeat`, a best-effort ``/clock`` reader that never slows the
   lock-step) reports a run in which no step came for ``stall_timeout_s`` (e.g. the dynamics
-  node SIGSTOPped), names the process and its state, and stops the graph (exit 3);
+  node SIGSTOPped), names the process and its state, and stops the graph (exit 3); the dynamics
+  node's wait for acknowledgement after its last step is not a stall (it logs its bound);
 - a diverged run (the dynamics node's exit code 5) ends the launch with exit code 5.
 """
 
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT, TOPIC_CLOCK,
-                                       namespace_ros_args)
+                                       final_wait_bound_s, namespace_ros_args)
 from insect_stability.online_estimator import DEFAULT_METHOD
 
 EXIT_NODE_DIED = 1
@@ -171,6 +172,8 @@ class _Child:
     process: subprocess.Popen
     tail: deque = field(default_factory=lambda: deque(maxlen=15))
     reader: threading.Thread | None = None
+    #: monotonic time by which the node that ends the run has done its final wait (its log line)
+    final_wait_until: float | None = None
 
 
 @dataclass(frozen=True)
@@ -189,7 +192,10 @@ class Launcher:
         """``stall_timeout_s``: no /clock for this long (after the first; ``startup_stall_s``
         before it) from a running node that ends the run is reported and stops the graph
         (None: no heartbeat; ``clock``: the graph's clock topic). It is longer than the dynamics node's own step timeout, so a
-        stalled aero or kinematics node is reported by the dynamics node first."""
+        stalled aero or kinematics node is reported by the dynamics node first. After its last
+        step the dynamics node logs its final wait for acknowledgement and its bound
+        (graph/contract.final_wait_line): no stall is reported in that wait, only a node still
+        there ``stall_timeout_s`` after the bound."""
         self.stall_timeout_s = stall_timeout_s
         self.clock = clock
         self.startup_stall_s = startup_stall_s
@@ -210,6 +216,10 @@ class Launcher:
             if "RTPS_TRANSPORT_SHM" in line:     # Fast DDS shared-memory port noise after a crash
                 continue
             child.tail.append(line)
+            if child.spec.ends_run and child.final_wait_until is None:
+                bound_s = final_wait_bound_s(line)
+                if bound_s is not None:
+                    child.final_wait_until = time.monotonic() + bound_s
             self.echo(f"[{child.spec.name}] {line}")
 
     def start(self) -> None:
@@ -328,14 +338,25 @@ class Launcher:
         if beat is None:
             return None
         now = time.monotonic()
-        since, limit = ((now - started, self.startup_stall_s) if beat.last_step_monotonic is None
-                        else (now - beat.last_step_monotonic, self.stall_timeout_s))
-        if since <= limit:
-            return None
         owner = next((c for c in self.children if c.spec.ends_run and c.process.poll() is None), None)
         if owner is None:
             return None
         pid = owner.process.pid
+        if owner.final_wait_until is not None:
+            # Its run is over: it waits for its readers to acknowledge the last messages, which
+            # takes up to the bound it logged (a reader that died keeps it there: e.g. 3 x the
+            # dynamics node's 30 s shutdown_ack_timeout_s, longer than the 30 s stall timeout). No
+            # step comes in that wait and none is missing; a node that has not exited
+            # stall_timeout_s after the bound is stalled.
+            late_s = now - owner.final_wait_until
+            if late_s <= self.stall_timeout_s:
+                return None
+            return (f"{owner.spec.name} (pid {pid}, state {process_state(pid)}) did not exit {late_s:.0f} s "
+                    "after its final wait for acknowledgement: the run is stalled; stopping the graph")
+        since, limit = ((now - started, self.startup_stall_s) if beat.last_step_monotonic is None
+                        else (now - beat.last_step_monotonic, self.stall_timeout_s))
+        if since <= limit:
+            return None
         first = "no first step" if beat.last_step_monotonic is None else f"no step (after {beat.steps} seen)"
         return (f"{first} for {since:.0f} s from {owner.spec.name} (pid {pid}, state {process_state(pid)}): "
                 "the run is stalled; stopping the graph")

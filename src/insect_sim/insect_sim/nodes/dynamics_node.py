@@ -45,6 +45,7 @@ from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_
                                        SERVICE_RESET, TOPIC_CLOCK,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
+from insect_sim.graph.contract import final_wait_line
 from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
 from insect_msgs.msg import BodyState, DisturbanceEvent
@@ -448,7 +449,9 @@ class DynamicsNode(Node):
         if signalled:
             return
         started = time.monotonic()
-        for pub in (self._pub_state, self._pub_clock, self._pub_events):
+        publishers = (self._pub_state, self._pub_clock, self._pub_events)
+        self.get_logger().info(final_wait_line(len(publishers) * self._ack_timeout_s))
+        for pub in publishers:
             if not pub.wait_for_all_acked(rclpy.duration.Duration(seconds=self._ack_timeout_s)):
                 self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged within "
                                           f"{self._ack_timeout_s} s")
