@@ -111,25 +111,15 @@ def controller_options(args) -> dict:
             if value:
                 raise UsageError(f"{option}: needs --controller paper or lqr")
         return {}
-    import math
-
     from insect_stability.analysis import analyse_insect
     from insect_stability.control_law import ControlLawError, check_dither, check_input_limit, make_law
     options = {"delay_wingbeats": args.controller_delay}
     if args.input_weight_scale is not None:
         options["input_weight_scale"] = args.input_weight_scale
     if args.input_limit_deg is not None:
-        try:
-            check_input_limit(math.radians(args.input_limit_deg))
-        except ControlLawError as exc:
-            raise UsageError(f"--input-limit-deg: {exc}") from None
-        options["input_limit_deg"] = args.input_limit_deg
+        options["input_limit_deg"] = _checked_degrees("--input-limit-deg", args.input_limit_deg, check_input_limit)
     if args.dither_deg is not None:
-        try:
-            check_dither(math.radians(args.dither_deg))
-        except ControlLawError as exc:
-            raise UsageError(f"--dither-deg: {exc}") from None
-        options["dither_deg"] = args.dither_deg
+        options["dither_deg"] = _checked_degrees("--dither-deg", args.dither_deg, check_dither)
     kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
     try:
         make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,
@@ -137,6 +127,18 @@ def controller_options(args) -> dict:
     except ControlLawError as exc:
         raise UsageError(f"--controller {args.controller}: {exc}") from None
     return options
+
+
+def _checked_degrees(option: str, value_deg: float, check) -> float:
+    """``value_deg`` if the control law's ``check`` (in radians) accepts it, else UsageError."""
+    import math
+
+    from insect_stability.control_law import ControlLawError
+    try:
+        check(math.radians(value_deg))
+    except ControlLawError as exc:
+        raise UsageError(f"{option}: {exc}") from None
+    return value_deg
 
 
 def graph_specs(args, options: dict, script=(), max_steps: int = 0, clock_monitor: str | None = None):
