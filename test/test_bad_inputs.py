@@ -194,7 +194,8 @@ class Case:
     files: tuple[str, ...] = ()  # bags to build in {tmp} (names from BAGS)
     existing: tuple[str, ...] = ()           # files created before the run; must stay unchanged
     not_written: tuple[str, ...] = ()        # paths that must not exist afterwards
-    how: str = 'cli'             # cli: main() in-process; proc: subprocess; node: executable
+    how: str = 'cli'             # cli: main() in-process; proc: subprocess; node: executable;
+    #                              module: ``python -m argv...`` (an internal process)
     tolerated: str | None = None  # regex of one more stderr line that is not ours (rcl's own)
 
 
@@ -563,6 +564,10 @@ add('bench-bus-wingbeats-0', ('bench', 'bus', '--wingbeats', '0'), r'--wingbeats
 add('bench-bus-insect', ('bench', 'bus', '--insects', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
 add('bench-recorder-count-0', ('bench', 'recorder', '--count', '0'), r'--count: .*at least 1')
 add('bench-unknown', ('bench', 'nosuch'), r"invalid choice: 'nosuch'")
+# the bench recorder's publisher process (internal): a node name that no node can have
+add('bench-publisher-subscriber-node', ('insect_sim.bench.recorder', 'publish', '--count', '5',
+                                        '--subscriber-node', 'bad name'),
+    r'argument --subscriber-node: not a node name: .*alphanumerics', how='module')
 
 # -- sweep (bad --vary text, fields, ranges, output directory, scheduler: refused before any task)
 SW = ('sweep', '--insect', 'hoverfly', '--out', '{tmp}/sw')
@@ -760,6 +765,8 @@ def run_case(case: Case, tmp: Path, env: dict) -> Outcome:
         return _subprocess([str(VENV_BIN / 'insect-hover'), *argv], env)
     if case.how == 'executable':
         return _subprocess([str(VENV_BIN / argv[0]), *argv[1:]], env)
+    if case.how == 'module':
+        return _subprocess([sys.executable, '-m', *argv], env)
     if case.how == 'node':
         return _forked(_entry(case), argv[1:], tmp, prog=argv[0], env=env)
     return _forked(_entry(case), argv, tmp, env=env)

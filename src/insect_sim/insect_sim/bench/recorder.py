@@ -421,6 +421,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
 
+def _node_name(text: str) -> str:
+    """argparse type: a ROS node name, or '' (a bad one would be waited for until the timeout)."""
+    if text:
+        from rclpy.validate_node_name import validate_node_name
+        try:
+            validate_node_name(text)
+        except Exception as error:   # rclpy's InvalidNodeNameException
+            raise argparse.ArgumentTypeError(f"not a node name: {' '.join(str(error).split())}") from None
+    return text
+
+
 def _publisher_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--count', type=int, required=True)
     parser.add_argument('--topics', type=int, default=1)
@@ -428,7 +439,7 @@ def _publisher_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--clock-every', type=int, default=0,
                         help='publish /clock before every N-th message (0: no /clock)')
     parser.add_argument('--subscribers', type=int, default=1)
-    parser.add_argument('--subscriber-node', default=RECORDER_NODE,
+    parser.add_argument('--subscriber-node', type=_node_name, default=RECORDER_NODE,
                         help='start once this node subscribes every topic (default: %(default)s; '
                              "'' for counts only)")
     parser.add_argument('--timeout', type=float, default=15.0)
@@ -437,7 +448,8 @@ def _publisher_arguments(parser: argparse.ArgumentParser) -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ['publish']:
-        parser = argparse.ArgumentParser(prog='insect_sim.bench.recorder publish')
+        from insect_sim.cli.main import Parser     # its errors are one line (exit status 2)
+        parser = Parser(prog='insect_sim.bench.recorder publish')
         _publisher_arguments(parser)
         return _publish_main(parser.parse_args(argv[1:]))
     parser = argparse.ArgumentParser(prog='insect_sim.bench.recorder', description=__doc__)
