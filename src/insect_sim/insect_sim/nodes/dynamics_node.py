@@ -249,7 +249,8 @@ class DynamicsNode(Node):
         return response
 
     def _apply_due(self) -> None:
-        for event_id, req in self._pending.pop(self._k, []):
+        due = self._pending.pop(self._k, [])
+        for event_id, req in due:
             t = self._k * self.setup.system.dt_s
             trim_state = self._orbit.samples[self._k % self.setup.system.steps_per_wingbeat]
             self._y = apply_request(self.setup.system, self._y, t, req, trim_state)
@@ -263,6 +264,13 @@ class DynamicsNode(Node):
             ev.header.stamp = stamp_from_seconds(t)
             ev.header.frame_id = "body"
             self._pub_events.publish(ev)
+        if due and not self._pub_events.wait_for_all_acked(rclpy.duration.Duration(seconds=self._timeout_s)):
+            # Before the state of this step goes out, every reader has the event: the estimator
+            # segments its data by the events it has when a state comes (two topics, no order
+            # between them otherwise; a lost and repaired event sample would arrive states late,
+            # and its reports would differ from run to run). Events are rare: the wait is too.
+            self.get_logger().warning(f"{self._pub_events.topic_name}: the event of step {self._k} was not "
+                                      f"acknowledged by every subscriber within {self._timeout_s} s")
 
     # ---------------------------------------------------------------- stepping
     def missing_endpoints(self) -> list[str]:
