@@ -130,10 +130,8 @@ def _join(thread, box, what):
 def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_context):
     steps = 50 * SPW     # the unstable mode grows ~6 % a wingbeat: stay in the linear range
     script = [{"at_step": 2 * SPW, "values": {"du_nd": 0.004, "dtheta_rad": 0.003}}]
-    specs = _graph("hoverfly", SPW, steps, script, estimator=False, extra_state_subscribers=1)
-    probe = BusProbe(ros_context)
-    launcher, thread, box = _run_launcher(specs, ros_env)
-    try:
+
+    def bad_calls(probe):
         assert probe.client.wait_for_service(timeout_sec=HANG_GUARD_S)
         bad = [
             (["du_nd"], [math.nan], "must be finite"),
@@ -152,22 +150,9 @@ def test_bus_reproduces_in_process_run_and_rejects_bad_calls(ros_env, ros_contex
         _wait(lambda: len(probe.states) > 10, "the graph to step")
         past = probe.inject(["du_nd"], [0.001], at_step=1)
         assert not past.accepted and "not in the future" in past.message
-        result = _join(thread, box, "the run to end")
-        assert result.exit_code == 0, result.message
-        # the last states were acknowledged by the probe's reader before the dynamics node left
-        _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
-              progress=lambda: len(probe.states))
-    finally:
-        probe.close()
-        if thread.is_alive():
-            launcher.stop()
-    assert sorted(probe.states) == list(range(steps + 1)), "a body state was dropped"
-    bus = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
-                    for _, m in sorted(probe.states.items())])
-    ref = in_process_states("hoverfly", SPW, steps, script)
-    scale = np.max(np.abs(ref), axis=0)
-    # identical arithmetic on identical floats: the only room is none; 1e-12 is the issue's bound
-    assert np.max(np.abs(bus - ref) / scale) < 1e-12
+
+    bus, _ = _bus_run(ros_env, ros_context, steps, script, False, during=bad_calls)
+    _assert_same_run(bus, in_process_states("hoverfly", SPW, steps, script))
 
 
 def _bag_states(path):
@@ -330,24 +315,32 @@ def _simulated_run(setup, steps, script):
     return np.array(out)
 
 
-def _bus_run(ros_env, ros_context, steps, script, estimator, **model):
-    """States and identified reports of one graph run with the load model ``model``."""
+def _bus_run(ros_env, ros_context, steps, script, estimator, during=None, **model):
+    """States and identified reports of one graph run with the load model ``model``;
+    ``during(probe)``: what the test does on the bus while the graph runs."""
     specs = _graph("hoverfly", SPW, steps, script, estimator=estimator, extra_state_subscribers=1, **model)
     probe = BusProbe(ros_context)
     launcher, thread, box = _run_launcher(specs, ros_env)
     try:
+        if during is not None:
+            during(probe)
         result = _join(thread, box, "the run to end")
         assert result.exit_code == 0, result.message
+        # the last states were acknowledged by the probe's reader before the dynamics node left
         _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
               progress=lambda: len(probe.states))
     finally:
         probe.close()
         if thread.is_alive():
             launcher.stop()
+    return _probe_states(probe, steps), probe.reports
+
+
+def _probe_states(probe, steps):
+    """(u, w, q, theta, x, z) of every state the probe took, in step order: all of 0..steps."""
     assert sorted(probe.states) == list(range(steps + 1)), "a body state was dropped"
-    states = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
-                       for _, m in sorted(probe.states.items())])
-    return states, probe.reports
+    return np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m]
+                     for _, m in sorted(probe.states.items())])
 
 
 def _assert_same_run(bus, ref):
