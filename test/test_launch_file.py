@@ -253,7 +253,7 @@ def test_launch_file_starts_the_graph_of_insect_hover_launch(monkeypatch, tmp_pa
     ({"controller": "paper", "input_limit_deg": "25"}, r"^input_limit_deg: the input limit must be > 0 and <= 20"),
     ({"controller": "paper", "dither_deg": "3"}, r"^dither_deg: the dither must be >= 0 and <= 2 deg"),
     ({"controller": "paper", "dither_deg": "nan"}, r"^dither_deg:=nan: must be finite"),
-    ({"inflow": "local"}, r"^inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform"),
+    ({"inflow": "local:1:48"}, r"^inflow: .*n_sectors must be an integer in \[2, 32\]"),
     ({"inflow": "uniform:9"}, r"^inflow: .*induced_power_factor"),
     ({"aero": "cfd"}, r"^aero:=cfd: invalid choice: 'cfd'"),
     ({"aero": "paper_derivatives", "insect": "bumblebee"}, r"^aero paper_derivatives: the paper has no Table 3"),
