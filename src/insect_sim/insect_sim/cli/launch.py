@@ -19,6 +19,8 @@ import sys
 import threading
 import time
 
+from insect_stability.control_design import DESIGNS
+
 from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
                                       finite_float, int_range, namespace, positive_float)
 from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
@@ -54,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the run summary as JSON on stdout")
     parser.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     parser.add_argument("--timeout", type=positive_float, default=None, help="give up after this many seconds")
-    parser.add_argument("--controller", choices=("off", "paper", "lqr"), default="off",
+    parser.add_argument("--controller", choices=("off", *DESIGNS), default="off",
                         help="flight controller: the sampled design of `insect-hover control` (default off)")
     parser.add_argument("--controller-delay", type=int_range(1, 8), default=1, metavar="WINGBEATS",
                         help="the controller's sensory delay in wingbeats, 1-8 (default 1)")
@@ -70,7 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "default %(default)s)")
 
 
-def _check(args) -> dict:
+def check_options(args) -> dict:
     """Every check of the options, before any process starts; raises a domain error. Returns
     the flight controller's parameters (:func:`controller_options`)."""
     from insect_aero.insects import load_insect
@@ -109,25 +111,15 @@ def controller_options(args) -> dict:
             if value:
                 raise UsageError(f"{option}: needs --controller paper or lqr")
         return {}
-    import math
-
     from insect_stability.analysis import analyse_insect
     from insect_stability.control_law import ControlLawError, check_dither, check_input_limit, make_law
     options = {"delay_wingbeats": args.controller_delay}
     if args.input_weight_scale is not None:
         options["input_weight_scale"] = args.input_weight_scale
     if args.input_limit_deg is not None:
-        try:
-            check_input_limit(math.radians(args.input_limit_deg))
-        except ControlLawError as exc:
-            raise UsageError(f"--input-limit-deg: {exc}") from None
-        options["input_limit_deg"] = args.input_limit_deg
+        options["input_limit_deg"] = _checked_degrees("--input-limit-deg", args.input_limit_deg, check_input_limit)
     if args.dither_deg is not None:
-        try:
-            check_dither(math.radians(args.dither_deg))
-        except ControlLawError as exc:
-            raise UsageError(f"--dither-deg: {exc}") from None
-        options["dither_deg"] = args.dither_deg
+        options["dither_deg"] = _checked_degrees("--dither-deg", args.dither_deg, check_dither)
     kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
     try:
         make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,
@@ -135,6 +127,28 @@ def controller_options(args) -> dict:
     except ControlLawError as exc:
         raise UsageError(f"--controller {args.controller}: {exc}") from None
     return options
+
+
+def _checked_degrees(option: str, value_deg: float, check) -> float:
+    """``value_deg`` if the control law's ``check`` (in radians) accepts it, else UsageError."""
+    import math
+
+    from insect_stability.control_law import ControlLawError
+    try:
+        check(math.radians(value_deg))
+    except ControlLawError as exc:
+        raise UsageError(f"{option}: {exc}") from None
+    return value_deg
+
+
+def graph_specs(args, options: dict, script=(), max_steps: int = 0, clock_monitor: str | None = None):
+    """The node specs of the graph these options start (graph/launcher.hover_graph; ``options``
+    from :func:`check_options`; max_steps 0: until stopped). hover.launch.py starts this graph
+    too (cli/launch_file.py)."""
+    return hover_graph(args.insect, args.steps_per_wingbeat, max_steps, list(script), record=args.record,
+                       overwrite=args.overwrite, estimator=not args.no_estimator,
+                       clock_monitor=clock_monitor, namespace=args.namespace, inflow=args.inflow,
+                       aero=args.aero, controller=args.controller, controller_options=options)
 
 
 def plan(args):
@@ -285,17 +299,14 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    options = _check(args)
+    options = check_options(args)
     script, max_steps = plan(args)
     if args.single_process:
         return run_single_process(args, script, max_steps, options)
     from insect_aero.insects import load_insect
     insect = load_insect(args.insect)
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    specs = hover_graph(args.insect, args.steps_per_wingbeat, max_steps, script, record=args.record,
-                        overwrite=args.overwrite, estimator=not args.no_estimator,
-                        clock_monitor=MONITOR_NODE_NAME, namespace=args.namespace, inflow=args.inflow,
-                        aero=args.aero, controller=args.controller, controller_options=options)
+    specs = graph_specs(args, options, script, max_steps, clock_monitor=MONITOR_NODE_NAME)
     progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
                         max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True), args.namespace)
