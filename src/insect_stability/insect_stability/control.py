@@ -311,52 +311,117 @@ def wingbeat_map(a, b, period):
     return e[:n, :n], e[:n, n:]
 
 
-def delayed_model(phi, gamma, delay: int):
+@dataclass(frozen=True)
+class WingbeatPlant:
+    """The once-per-wingbeat design plant on all four inputs (rad), non-dimensional states:
+    x_{k+1} = Phi x_k + Gamma_prev u_{k-1} + Gamma u_k + Gamma_next u_{k+1}. ``source``
+    "cycle_average": Phi = e^{AT}, Gamma = int_0^T e^{As} ds B from the derivatives, no
+    Gamma_prev / Gamma_next (:func:`cycle_average_plant`); "wingbeat": the linearised map of
+    the wingbeat-resolved simulation (insect_sim.dynamics.wingbeat_plant)."""
+
+    phi: np.ndarray                     # (n, n)
+    gamma: np.ndarray                   # (n, 4) on u_k
+    gamma_prev: np.ndarray              # (n, 4) on u_{k-1}
+    gamma_next: np.ndarray              # (n, 4) on u_{k+1}
+    period_nd: float                    # wingbeat period, c/U
+    source: str
+
+    def columns(self, cols) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Gamma, Gamma_prev, Gamma_next) of the inputs ``cols`` (indices into the four)."""
+        return self.gamma[:, cols], self.gamma_prev[:, cols], self.gamma_next[:, cols]
+
+
+def cycle_average_plant(a, b, period) -> WingbeatPlant:
+    phi, gamma = wingbeat_map(a, b, period)
+    zero = np.zeros_like(gamma)
+    return WingbeatPlant(phi, gamma, zero, zero.copy(), float(period), "cycle_average")
+
+
+def delayed_model(phi, gamma, delay: int, gamma_prev=None, gamma_next=None):
     """z_{k+1} = F z_k + G u_k with z_k = (x_{k-D}, u_{k-D}, ..., u_{k-1}): the measurement is
-    D steps old and the controller knows the D inputs it has sent since (D = 0: z = x)."""
+    D steps old and the controller knows the D inputs it has sent since (D = 0: z = x).
+
+    With ``gamma_prev`` / ``gamma_next`` the plant is x_{k+1} = Phi x_k + Gamma_prev u_{k-1} +
+    Gamma u_k + Gamma_next u_{k+1} (an input felt over three steps, as the kinematics' blend
+    makes it); then D >= 1 and z_k = (x_{k-D}, u_{k-D-1}, u_{k-D}, ..., u_{k-1}): u_{k-D+1},
+    the Gamma_next term of x_{k-D+1}, is the newest input for D = 1 (G's state block) and in
+    the memory for D >= 2."""
     n, m = gamma.shape
-    size = n + delay * m
+    if gamma_prev is None and gamma_next is None:
+        size = n + delay * m
+        f = np.zeros((size, size))
+        g = np.zeros((size, m))
+        f[:n, :n] = phi
+        if delay == 0:
+            g[:n] = gamma
+            return f, g
+        f[:n, n:n + m] = gamma                      # x_{k-D+1} = Phi x_{k-D} + Gamma u_{k-D}
+        for i in range(delay - 1):                  # shift the input memory
+            f[n + i * m:n + (i + 1) * m, n + (i + 1) * m:n + (i + 2) * m] = np.eye(m)
+        g[n + (delay - 1) * m:] = np.eye(m)
+        return f, g
+    if delay < 1:
+        raise ValueError("a plant with Gamma_prev / Gamma_next needs a delay >= 1")
+    gp = np.zeros_like(gamma) if gamma_prev is None else np.asarray(gamma_prev, float)
+    gn = np.zeros_like(gamma) if gamma_next is None else np.asarray(gamma_next, float)
+    mem = delay + 1                                 # u_{k-D-1} .. u_{k-1}
+    size = n + mem * m
+
+    def u(i):                                       # block of u_{k-D-1+i}
+        return slice(n + i * m, n + (i + 1) * m)
+
     f = np.zeros((size, size))
     g = np.zeros((size, m))
     f[:n, :n] = phi
-    if delay == 0:
-        g[:n] = gamma
-        return f, g
-    f[:n, n:n + m] = gamma                      # x_{k-D+1} = Phi x_{k-D} + Gamma u_{k-D}
-    for i in range(delay - 1):                  # shift the input memory
-        f[n + i * m:n + (i + 1) * m, n + (i + 1) * m:n + (i + 2) * m] = np.eye(m)
-    g[n + (delay - 1) * m:] = np.eye(m)
+    f[:n, u(0)] = gp
+    f[:n, u(1)] = gamma
+    if delay == 1:
+        g[:n] = gn
+    else:
+        f[:n, u(2)] = gn
+    for i in range(mem - 1):
+        f[u(i), u(i + 1)] = np.eye(m)
+    g[u(mem - 1)] = np.eye(m)
     return f, g
 
 
 @dataclass(frozen=True)
 class SampledController:
-    """u_k = -K_x y_k - sum_i K_u[i] u_{k-D+i} (i = 0..D-1), y_k the measured state."""
+    """u_k = -K_x y_k - sum_i K_u[i] u_{k-M+i} (i = 0..M-1), y_k the measured state (D steps
+    old) and M = len(k_inputs) the inputs remembered: M = D for a plant with the input felt in
+    one step, D + 1 with Gamma_prev (:func:`delayed_model`)."""
 
     k_state: np.ndarray                 # (m, n)
-    k_inputs: tuple[np.ndarray, ...]    # D gains (m, m) on u_{k-D}, ..., u_{k-1}
+    k_inputs: tuple[np.ndarray, ...]    # M gains (m, m) on u_{k-M}, ..., u_{k-1}
     design_delay: int
 
     @classmethod
     def from_augmented(cls, k_aug: np.ndarray, n: int, delay: int) -> "SampledController":
         m = k_aug.shape[0]
-        return cls(k_aug[:, :n], tuple(k_aug[:, n + i * m:n + (i + 1) * m] for i in range(delay)), delay)
+        mem = (k_aug.shape[1] - n) // m
+        return cls(k_aug[:, :n], tuple(k_aug[:, n + i * m:n + (i + 1) * m] for i in range(mem)), delay)
+
+    @property
+    def memory(self) -> int:
+        return len(self.k_inputs)
 
     def control(self, measured: np.ndarray, past_inputs) -> np.ndarray:
-        """``past_inputs`` = (u_{k-1}, u_{k-2}, ...), at least D of them."""
+        """``past_inputs`` = (u_{k-1}, u_{k-2}, ...), at least M of them."""
         u = -self.k_state @ measured
         for i, k in enumerate(self.k_inputs):
-            u = u - k @ past_inputs[self.design_delay - 1 - i]
+            u = u - k @ past_inputs[self.memory - 1 - i]
         return u
 
 
 def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay: int,
-                        gamma_prev=None) -> np.ndarray:
-    """Transition matrix of the plant x_{k+1} = Phi x_k + Gamma u_k (+ Gamma_prev u_{k-1}, e.g.
-    an identified model) with the controller fed y_k = x_{k - actual_delay}. State
-    xi_k = (x_k, ..., x_{k-L}, u_{k-1}, ..., u_{k-M})."""
+                        gamma_prev=None, gamma_next=None) -> np.ndarray:
+    """Transition matrix of the plant x_{k+1} = Phi x_k + Gamma u_k (+ Gamma_prev u_{k-1}
+    + Gamma_next u_{k+1}, e.g. an identified model or :class:`WingbeatPlant`) with the
+    controller fed y_k = x_{k - actual_delay}. State xi_k = (x_k, ..., x_{k-L}, u_{k-1}, ...,
+    u_{k-M}). The Gamma_next term is the controller's u_{k+1}, a row of xi_{k+1}: with L >= 1
+    it does not read x_{k+1}; with L = 0 the x_{k+1} it reads is solved for."""
     n, m = gamma.shape
-    lx, mu = actual_delay, max(controller.design_delay, 1)
+    lx, mu = actual_delay, max(controller.memory, 1)
     size = n * (lx + 1) + m * mu
 
     def xs(i):
@@ -368,8 +433,8 @@ def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay:
     # u_k as a row block of xi_k
     u_row = np.zeros((m, size))
     u_row[:, xs(lx)] -= controller.k_state
-    for i, k in enumerate(controller.k_inputs):     # gain on u_{k-D+i} = u_{k-1-(D-1-i)}
-        u_row[:, us(controller.design_delay - 1 - i)] -= k
+    for i, k in enumerate(controller.k_inputs):     # gain on u_{k-M+i} = u_{k-1-(M-1-i)}
+        u_row[:, us(controller.memory - 1 - i)] -= k
     t = np.zeros((size, size))
     t[xs(0), xs(0)] = phi
     t[xs(0)] += gamma @ u_row
@@ -380,6 +445,12 @@ def sampled_closed_loop(phi, gamma, controller: SampledController, actual_delay:
     t[us(0)] = u_row
     for i in range(mu - 1):
         t[us(i + 1), us(i)] = np.eye(m)
+    if gamma_next is not None and np.any(gamma_next):
+        # x_{k+1} = t_x xi_k + Gamma_next (U_x x_{k+1} + U_r t xi_k), U_x the row's x_{k+1} block
+        u_x = u_row[:, xs(0)]
+        rest = u_row.copy()
+        rest[:, xs(0)] = 0.0
+        t[xs(0)] = np.linalg.solve(np.eye(n) - gamma_next @ u_x, t[xs(0)] + gamma_next @ (rest @ t))
     return t
 
 
@@ -387,7 +458,8 @@ def spectral_radius(t: np.ndarray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(t)))) if t.size else 0.0
 
 
-def tolerated_delays(phi, gamma, controller: SampledController, max_delay: int = 8) -> tuple[int, ...]:
+def tolerated_delays(phi, gamma, controller: SampledController, max_delay: int = 8,
+                     gamma_prev=None, gamma_next=None) -> tuple[int, ...]:
     """The actual delays 0..max_delay (wingbeats) for which the sampled closed loop is stable."""
     return tuple(d for d in range(max_delay + 1)
-                 if spectral_radius(sampled_closed_loop(phi, gamma, controller, d)) < 1.0)
+                 if spectral_radius(sampled_closed_loop(phi, gamma, controller, d, gamma_prev, gamma_next)) < 1.0)

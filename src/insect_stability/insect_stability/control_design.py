@@ -68,6 +68,7 @@ class SampledDesign:
     spectral_radius: float
     radius_per_delay: tuple[float, ...]     # actual delay 0..MAX_CHECKED_DELAY
     tolerated_delays: tuple[int, ...]
+    plant: str = "cycle_average"            # the design plant's source (control.WingbeatPlant)
 
     @property
     def stable(self) -> bool:
@@ -166,28 +167,35 @@ def lqr_design(a, b_all, scales, period) -> ContinuousDesign:
     return _continuous("lqr", a, b_all, CONTROL_NAMES, gain, cost, cost, scales, period)
 
 
-def sampled_design(a, b_all, inputs, period, delay: int, input_weight_scale: float = 1.0) -> SampledDesign:
-    """Discrete LQR on the once-per-wingbeat map with the measurement ``delay`` wingbeats old."""
-    b = b_all[:, _columns(inputs)]
-    phi, gamma = ctl.wingbeat_map(a, b, period)
-    f, g = ctl.delayed_model(phi, gamma, delay)
+def sampled_design(plant: ctl.WingbeatPlant, inputs, delay: int, input_weight_scale: float = 1.0) -> SampledDesign:
+    """Discrete LQR on the once-per-wingbeat ``plant`` with the measurement ``delay`` wingbeats
+    old (control.delayed_model; with the wingbeat plant's Gamma_prev, Gamma_next the model
+    also remembers u_{k-D-1})."""
+    cols = _columns(inputs)
+    period = plant.period_nd
+    gamma, g_prev, g_next = plant.columns(cols)
+    if plant.source == "cycle_average":
+        g_prev = g_next = None
+    f, g = ctl.delayed_model(plant.phi, gamma, delay, g_prev, g_next)
     q, r = _weights(len(inputs))
     q_aug = np.zeros((len(f), len(f)))
     q_aug[:4, :4] = q * period
     k_aug, _, _ = ctl.dlqr(f, g, q_aug, r * period * input_weight_scale)
     controller = ctl.SampledController.from_augmented(k_aug, 4, delay)
-    radii = tuple(ctl.spectral_radius(ctl.sampled_closed_loop(phi, gamma, controller, d))
+    radii = tuple(ctl.spectral_radius(ctl.sampled_closed_loop(plant.phi, gamma, controller, d, g_prev, g_next))
                   for d in range(MAX_CHECKED_DELAY + 1))
-    z = np.linalg.eigvals(ctl.sampled_closed_loop(phi, gamma, controller, delay))
+    z = np.linalg.eigvals(ctl.sampled_closed_loop(plant.phi, gamma, controller, delay, g_prev, g_next))
     z = z[np.argsort(-np.abs(z))]
     nonzero = z[np.abs(z) > 1e-8]
     return SampledDesign(tuple(inputs), delay, input_weight_scale, controller, z,
                          np.log(nonzero.astype(complex)) / period, radii[delay], radii,
-                         tuple(d for d, rho in enumerate(radii) if rho < 1.0))
+                         tuple(d for d, rho in enumerate(radii) if rho < 1.0), plant.source)
 
 
 def control_study(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: int = 1,
-                  input_weight_scale: float = 1.0) -> ControlStudy:
+                  input_weight_scale: float = 1.0, plant: ctl.WingbeatPlant | None = None) -> ControlStudy:
+    """The study of ``analysis``; the sampled loop on ``plant`` (None: the cycle-average map of
+    the analysis' A and B, control.cycle_average_plant)."""
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
     if not isinstance(delay_wingbeats, int) or delay_wingbeats < 0:
@@ -213,7 +221,8 @@ def control_study(analysis: HoverAnalysis, design: str = "paper", delay_wingbeat
         continuous = tuple(paper_design(a, b, scales, period, p, h) for p, h in PAPER_PAIRS)
     else:
         continuous = (lqr_design(a, b, scales, period),)
-    sampled = sampled_design(a, b, continuous[0].inputs, period, delay_wingbeats, input_weight_scale)
+    plant = ctl.cycle_average_plant(a, b, period) if plant is None else plant
+    sampled = sampled_design(plant, continuous[0].inputs, delay_wingbeats, input_weight_scale)
     return ControlStudy(analysis.insect.name, CONTROL_NAMES, period, a, b, input_matrix_si(b, scales),
                         tuple(rows), sets, design, continuous, sampled)
 
@@ -268,11 +277,12 @@ def study_to_json(study: ControlStudy) -> dict:
             "sampled_once_per_wingbeat_tolerated_delays": list(d.sampled_tolerated_delays),
         } for d in study.continuous],
         "sampled_design": {
-            "inputs": list(s.inputs), "delay_wingbeats": s.delay_wingbeats,
+            "inputs": list(s.inputs), "delay_wingbeats": s.delay_wingbeats, "plant": s.plant,
             "input_weight_scale": s.input_weight_scale,
             "gain_state": _matrix(s.controller.k_state),
             "gain_past_inputs": [_matrix(k) for k in s.controller.k_inputs],
-            "gain_layout": "u_k = -K_x x_{k-D} - sum_i K_i u_{k-D+i}, i = 0..D-1",
+            "gain_layout": "u_k = -K_x x_{k-D} - sum_i K_i u_{k-M+i}, i = 0..M-1 (M = D, or D + 1 "
+                           "on the wingbeat plant)",
             "eigenvalues_per_wingbeat": [_pair(z) for z in s.eigenvalues_z],
             "eigenvalues_equivalent_Uc": [_pair(z) for z in s.eigenvalues_equivalent_uc],
             "spectral_radius": s.spectral_radius, "stable": s.stable,

@@ -32,7 +32,7 @@ import numpy as np
 from insect_aero.kinematics import CONTROL_NAMES, ControlInputs
 
 from .analysis import HoverAnalysis
-from .control import SampledController
+from .control import SampledController, WingbeatPlant, cycle_average_plant
 from .control_design import DESIGNS, INPUT_MAX_RAD, PAPER_PAIRS, sampled_design
 
 #: the design delays the node accepts (wingbeats): >= 1 (see the module docstring)
@@ -46,6 +46,14 @@ DEFAULT_INPUT_LIMIT_RAD = INPUT_MAX_RAD
 MAX_DITHER_RAD = math.radians(2.0)
 #: the input weight scale of the node (docs/control.md §5: s = 100 tolerates delay errors)
 DEFAULT_INPUT_WEIGHT_SCALE = 100.0
+
+
+#: the design plants (control.WingbeatPlant.source): the linearised once-per-wingbeat map of the
+#: wingbeat-resolved simulation, or the cycle-average one of the derivatives' A and B
+PLANTS = ("wingbeat", "cycle_average")
+#: docs/control.md §7: on the wingbeat plant the identified closed loop is the design's within
+#: 1 % (hoverfly, dronefly, bumblebee); on the cycle-average one 2-9 %
+DEFAULT_PLANT = "wingbeat"
 
 
 class ControlLawError(ValueError):
@@ -66,6 +74,7 @@ class ControlLaw:
     eigenvalues_uc: np.ndarray         # ln z / T of the nonzero ones, U/c
     dither_rad: float = 0.0            # known excitation added to the driven inputs (0: none)
     dither_seed: int = 0
+    plant: str = "cycle_average"       # the design plant's source (control.WingbeatPlant.source)
 
     @property
     def columns(self) -> list[int]:
@@ -74,7 +83,7 @@ class ControlLaw:
 
 @dataclass(frozen=True)
 class LawMemory:
-    """What the law remembers: the inputs it sent (design subset) for the next D wingbeats'
+    """What the law remembers: the inputs it sent (design subset) for the next M wingbeats.
     computations, newest first (u_{k-1}, u_{k-2}, ...), and the saturation count."""
 
     sent: tuple[np.ndarray, ...]
@@ -98,6 +107,11 @@ def check_input_limit(limit_rad: float) -> None:
                               f"got {shown}")
 
 
+def check_plant(plant: str) -> None:
+    if plant not in PLANTS:
+        raise ControlLawError(f"the plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+
+
 def check_dither(dither_rad: float) -> None:
     if not (math.isfinite(dither_rad) and 0.0 <= dither_rad <= MAX_DITHER_RAD):
         shown = f"{math.degrees(dither_rad):g} deg" if math.isfinite(dither_rad) else repr(dither_rad)
@@ -114,9 +128,12 @@ def dither(law: ControlLaw, wingbeat: int) -> np.ndarray:
 
 def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: int = 1,
              input_weight_scale: float = DEFAULT_INPUT_WEIGHT_SCALE,
-             limit_rad: float = DEFAULT_INPUT_LIMIT_RAD, dither_rad: float = 0.0, dither_seed: int = 0) -> ControlLaw:
-    """The sampled law of ``design`` for the insect of ``analysis`` (A, B from its derivatives):
-    ``paper`` drives Sun & Wang's pair (dphibar, dPhi), ``lqr`` all four inputs."""
+             limit_rad: float = DEFAULT_INPUT_LIMIT_RAD, dither_rad: float = 0.0, dither_seed: int = 0,
+             plant: WingbeatPlant | None = None) -> ControlLaw:
+    """The sampled law of ``design`` for the insect of ``analysis``: ``paper`` drives Sun &
+    Wang's pair (dphibar, dPhi), ``lqr`` all four inputs. The design plant is ``plant`` (the
+    wingbeat-resolved map, insect_sim.dynamics.wingbeat_plant) or, None, the cycle-average map
+    of the analysis' A and B."""
     if design not in DESIGNS:
         raise ControlLawError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
     if (isinstance(delay_wingbeats, bool) or not isinstance(delay_wingbeats, int)
@@ -131,19 +148,20 @@ def make_law(analysis: HoverAnalysis, design: str = "paper", delay_wingbeats: in
         raise ControlLawError(f"no control design for {analysis.insect.name}: {analysis.error}")
     inputs = PAPER_PAIRS[0] if design == "paper" else CONTROL_NAMES
     period = analysis.scales.wingbeat_period_nd
-    sd = sampled_design(analysis.eigen.system_matrix_nd, analysis.input_matrix_nd, inputs, period,
-                        delay_wingbeats, input_weight_scale)
+    if plant is None:
+        plant = cycle_average_plant(analysis.eigen.system_matrix_nd, analysis.input_matrix_nd, period)
+    sd = sampled_design(plant, inputs, delay_wingbeats, input_weight_scale)
     if not sd.stable:
         raise ControlLawError(f"the {design} design for {analysis.insect.name} is not stable at delay "
                               f"{delay_wingbeats} (spectral radius {sd.spectral_radius:.4g})")
     return ControlLaw(design, analysis.insect.name, tuple(inputs), sd.controller, delay_wingbeats,
                       float(input_weight_scale), float(limit_rad), period, sd.eigenvalues_z,
-                      sd.eigenvalues_equivalent_uc, float(dither_rad), int(dither_seed))
+                      sd.eigenvalues_equivalent_uc, float(dither_rad), int(dither_seed), plant.source)
 
 
 def initial_memory(law: ControlLaw) -> LawMemory:
     m = len(law.inputs)
-    return LawMemory(tuple(np.zeros(m) for _ in range(law.delay_wingbeats)))
+    return LawMemory(tuple(np.zeros(m) for _ in range(max(law.controller.memory, law.delay_wingbeats))))
 
 
 def startup_outputs(law: ControlLaw) -> tuple[ControlOutput, ...]:

@@ -5,7 +5,14 @@ structure, or LQR) with closed-loop modes and margins, and the loop sampled once
 with the sensory delay in the model (discrete LQR), with the delays it tolerates.
 
     insect-hover control --insect NAME|all|PATH.yaml [--design paper|lqr]
-                         [--delay-wingbeats D] [--input-weight-scale S] [--json]
+                         [--delay-wingbeats D] [--input-weight-scale S]
+                         [--plant wingbeat|cycle_average] [--steps-per-wingbeat N] [--json]
+
+The sampled loop's design plant (docs/control.md §5): ``wingbeat`` (default, as the flight
+controller node) the linearised once-per-wingbeat map of the wingbeat-resolved simulation at
+``--steps-per-wingbeat`` (the graph's default 64; blade-element loads, no inflow, the default
+load mode), or ``cycle_average`` from the derivatives' A and B. The continuous designs are on
+A and B in either case.
 
 In the JSON, null stands for an infinite value (a gain margin with no crossing, a loop whose gain
 never reaches 1) or an undefined one.
@@ -29,7 +36,12 @@ from insect_stability.control_design import (DESIGNS, INPUT_MAX_RAD, MAX_CHECKED
                                              ControlDesignError, ControlStudy, control_study, study_to_json)
 from insect_stability.linear_model import STATE_NAMES
 
-from .arguments import int_range, positive_float, resolve_insects
+from insect_stability.control_law import DEFAULT_PLANT, PLANTS, ControlLawError
+
+from insect_sim.graph.contract import DEFAULT_STEPS_PER_WINGBEAT
+from insect_sim.graph.process import ParameterError
+
+from .arguments import STEPS_PER_WINGBEAT, int_range, positive_float, resolve_insects
 
 PROG = "insect-hover control"
 MAX_DELAY_WINGBEATS = 20
@@ -49,6 +61,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--input-weight-scale", type=positive_float, default=1.0, metavar="S",
                         help="multiplier of the input weight R of the sampled design (default: 1; "
                              "larger: gentler, more delay-tolerant)")
+    parser.add_argument("--plant", choices=PLANTS, default=DEFAULT_PLANT,
+                        help="design plant of the sampled loop: wingbeat (the linearised once-per-wingbeat map "
+                             "of the wingbeat-resolved simulation) or cycle_average (e^(AT), B held over a "
+                             f"wingbeat) (default: {DEFAULT_PLANT}, as the flight controller)")
+    parser.add_argument("--steps-per-wingbeat", type=STEPS_PER_WINGBEAT, default=None, metavar="N",
+                        help=f"steps per wingbeat of the wingbeat plant's simulation, 8-4096 (default "
+                             f"{DEFAULT_STEPS_PER_WINGBEAT}, the graph's)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
 
 
@@ -112,10 +131,10 @@ def render(study: ControlStudy) -> str:
                      f"stable for D = {list(d.sampled_tolerated_delays) or 'none'} (checked 0..{MAX_CHECKED_DELAY})\n")
     s = study.sampled
     parts.append(f"Sampled loop as the node runs it: once per wingbeat, inputs {', '.join(s.inputs)}, "
-                 f"measurement {s.delay_wingbeats} wingbeat(s) old, discrete LQR on the augmented map "
+                 f"measurement {s.delay_wingbeats} wingbeat(s) old, discrete LQR on the augmented {s.plant} map "
                  f"(input weight x {s.input_weight_scale:g}): spectral radius {s.spectral_radius:.4f} per "
                  f"wingbeat -> {'STABLE' if s.stable else 'UNSTABLE'}\n")
-    parts.append(_table("Sampled loop: gains on the delayed state (u_k = -K_x x_(k-D) - sum K_i u_(k-D+i))",
+    parts.append(_table("Sampled loop: gains on the delayed state (u_k = -K_x x_(k-D) - sum K_i u_(k-M+i), M the inputs remembered)",
                         ["input"] + list(STATE_NAMES),
                         [[n] + [f"{x:+.4g}" for x in row] for n, row in zip(s.inputs, s.controller.k_state)]))
     shown = [z for z in s.eigenvalues_z if abs(z) >= 1e-3]
@@ -132,7 +151,21 @@ def render(study: ControlStudy) -> str:
 
 # ---------------------------------------------------------------- entry points
 
+def _plant(args, name: str):
+    """The sampled loop's design plant for the insect ``name`` (None: cycle average)."""
+    if args.plant == "cycle_average":
+        return None
+    from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
+    from insect_sim.dynamics.wingbeat_plant import simulation_plant
+    from insect_sim.graph.sim_setup import build_setup
+    setup = build_setup(name, args.steps_per_wingbeat or DEFAULT_STEPS_PER_WINGBEAT, DEFAULT_LOAD_STRATEGY)
+    return simulation_plant("wingbeat", setup.system, setup.load_mode)
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.plant == "cycle_average" and args.steps_per_wingbeat is not None:
+        print(f"{PROG}: error: --steps-per-wingbeat: needs --plant wingbeat", file=sys.stderr)
+        return 2
     try:
         insects = resolve_insects(args.insect)
     except InsectParameterError as error:
@@ -145,8 +178,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"{PROG}: error: {args.insect}: {analysis.trim.message}", file=sys.stderr)
             return 2
         try:
-            studies.append(control_study(analysis, args.design, args.delay_wingbeats, args.input_weight_scale))
-        except ControlDesignError as error:
+            plant = _plant(args, paper_name or args.insect) if analysis.trim.success else None
+            studies.append(control_study(analysis, args.design, args.delay_wingbeats, args.input_weight_scale,
+                                         plant))
+        except (ControlDesignError, ControlLawError, ParameterError) as error:
             failures.append((insect.name, str(error)))
     if args.json:
         doc = {"insects": {s.insect: study_to_json(s) for s in studies},

@@ -23,6 +23,7 @@ from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_m
                                       finite_float, int_range, namespace, positive_float)
 from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
 from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
+from insect_stability.control_law import DEFAULT_PLANT, PLANTS
 
 DEFAULT_SEGMENT_WINGBEATS = 40
 DEFAULT_AMPLITUDE_ND = 0.005
@@ -60,6 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the controller's sensory delay in wingbeats, 1-8 (default 1)")
     parser.add_argument("--input-weight-scale", type=positive_float, default=None, metavar="S",
                         help="factor on the controller's input weight (default: the node's, 100)")
+    parser.add_argument("--controller-plant", choices=PLANTS, default=None,
+                        help="the controller's design plant: wingbeat (the linearised once-per-wingbeat map "
+                             "of this simulation) or cycle_average (from the derivatives) (default: the "
+                             f"node's, {DEFAULT_PLANT})")
     parser.add_argument("--input-limit-deg", type=positive_float, default=None, metavar="DEG",
                         help="limit of each control input, (0, 20] deg (default: the node's, 10)")
     parser.add_argument("--dither-deg", type=finite_float, default=None, metavar="DEG",
@@ -104,6 +109,7 @@ def controller_options(args) -> dict:
     if args.controller == "off":
         for option, value in (("--controller-delay", args.controller_delay != 1),
                               ("--input-weight-scale", args.input_weight_scale is not None),
+                              ("--controller-plant", args.controller_plant is not None),
                               ("--input-limit-deg", args.input_limit_deg is not None),
                               ("--dither-deg", args.dither_deg is not None)):
             if value:
@@ -128,10 +134,19 @@ def controller_options(args) -> dict:
         except ControlLawError as exc:
             raise UsageError(f"--dither-deg: {exc}") from None
         options["dither_deg"] = args.dither_deg
+    if args.controller_plant is not None:
+        options["plant"] = args.controller_plant
     kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
+    from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
+    from insect_sim.dynamics.wingbeat_plant import simulation_plant
+    from insect_sim.graph.sim_setup import build_setup
+    plant = args.controller_plant or DEFAULT_PLANT
     try:
+        # the node's construction (flight_controller_node), so the design checked is the one it runs
+        setup = build_setup(args.insect, args.steps_per_wingbeat, DEFAULT_LOAD_STRATEGY, args.inflow, args.aero,
+                            loads=plant == "wingbeat")
         make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,
-                 **kwargs)
+                 plant=simulation_plant(plant, setup.system, setup.load_mode), **kwargs)
     except ControlLawError as exc:
         raise UsageError(f"--controller {args.controller}: {exc}") from None
     return options
@@ -242,7 +257,7 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     def make():
         nodes = []
         if controlled:
-            nodes.append(FlightControllerNode(parameter_overrides=[*sim[:2], Parameter("design", value=args.controller),
+            nodes.append(FlightControllerNode(parameter_overrides=[*model, Parameter("design", value=args.controller),
                                                                    *control], **graph))
         nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True),
                                                       Parameter("controlled", value=controlled)], **graph),

@@ -389,7 +389,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     if controlled:
         specs.append(NodeSpec("flight_controller", node_command(
             "insect_sim.nodes.flight_controller_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "design": controller,
+            {**sim, **model, "design": controller,
              **(controller_options or {}),
              "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", *recorder]]},
             namespace=namespace)))

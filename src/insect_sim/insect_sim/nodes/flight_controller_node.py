@@ -2,8 +2,11 @@
 wingbeat on ``/insect/flight_control`` (insect_msgs/FlightControl; docs/control.md §6).
 
 A thin adapter over :mod:`insect_stability.control_law`: the law is the sampled, delayed design
-of ``insect-hover control`` (``design``, ``delay_wingbeats``, ``input_weight_scale``) built from
-the insect's derivatives at start-up, with the input limit ``input_limit_deg``. On the body state
+of ``insect-hover control`` (``design``, ``delay_wingbeats``, ``input_weight_scale``) built at
+start-up on the design plant ``plant`` (``wingbeat``: the linearised once-per-wingbeat map of the
+simulation the graph runs, its ``steps_per_wingbeat``, ``load_mode``, ``inflow`` and ``aero``,
+:mod:`insect_sim.dynamics.wingbeat_plant`; ``cycle_average``: from the insect's derivatives),
+with the input limit ``input_limit_deg``. On the body state
 of the first step of wingbeat j (phase 0) it publishes the control of wingbeat j + D; on the
 first one also the zero controls of wingbeats 0 .. D-1. The kinematics node (parameter
 ``controlled``) waits for the controls it needs, so the lock-step stays deterministic.
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
@@ -20,14 +24,16 @@ from rclpy.node import Node
 from insect_msgs.msg import BodyState, FlightControl
 from insect_stability.analysis import analyse_insect
 from insect_stability.control_design import DESIGNS
-from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
+from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_PLANT, PLANTS, check_plant, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
                                           MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
                                           check_dither, check_input_limit, control_update, initial_memory, make_law, startup_outputs)
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STATE
 from insect_sim.graph.convert import stamp_from_seconds
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.graph.process import parameter_value, run_nodes
-from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
+from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
+from insect_sim.dynamics.wingbeat_plant import simulation_plant
+from insect_sim.graph.sim_setup import build_setup, declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
 
 
 class FlightControllerNode(Node):
@@ -35,6 +41,16 @@ class FlightControllerNode(Node):
         super().__init__("flight_controller", **kwargs)
         insect = declare_insect(self)
         self._spw = declare_steps_per_wingbeat(self)
+        load_mode = self.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
+            description="kinematics sample time of the held loads (the wingbeat plant's simulation)",
+            read_only=True)).value
+        inflow = declare_inflow(self)
+        aero = declare_aero(self)
+        plant = self.declare_parameter("plant", DEFAULT_PLANT, ParameterDescriptor(
+            description=f"the design plant: one of {', '.join(PLANTS)} (wingbeat: the linearised once-per-"
+                        "wingbeat map of the graph's simulation, built at start-up; cycle_average: e^(AT) "
+                        "and B held over a wingbeat, from the derivatives; docs/control.md §5)",
+            read_only=True)).value
         design = self.declare_parameter("design", "paper", ParameterDescriptor(
             description=f"the sampled design: one of {', '.join(DESIGNS)} (paper: dphibar and dPhi; "
                         "lqr: all four inputs)", read_only=True)).value
@@ -68,18 +84,26 @@ class FlightControllerNode(Node):
             check_input_limit(math.radians(limit_deg))
         with parameter_value("dither_deg", ControlLawError):
             check_dither(math.radians(dither_deg))
+        with parameter_value("plant", ControlLawError):
+            check_plant(plant)
+        started = time.monotonic()
+        setup = build_setup(insect, self._spw, load_mode, inflow, aero, loads=plant == "wingbeat")
         with parameter_value("insect"):
             analysis = analyse_insect(insect, with_paper_check=False)
+        with parameter_value("plant", ControlLawError):
+            design_plant = simulation_plant(plant, setup.system, setup.load_mode)
         with parameter_value("design", ControlLawError):
             self._law = make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg),
-                                 dither_seed)
+                                 dither_seed, design_plant)
+        built_s = time.monotonic() - started
         self._memory = initial_memory(self._law)
         self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
         self._sub_state = LateSubscription(self, BodyState, TOPIC_STATE, self._on_state, LOCKSTEP_QOS)
         self._started = False
         z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
-        self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "
-                               f"wingbeat(s), limit {limit_deg:g} deg, dither {dither_deg:g} deg; designed closed loop (U/c): {z}")
+        self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, {plant} plant, "
+                               f"delay {delay} wingbeat(s), limit {limit_deg:g} deg, dither {dither_deg:g} deg; "
+                               f"designed closed loop (U/c): {z}; built in {built_s:.1f} s")
 
     def _publish(self, out: ControlOutput, stamp_s: float) -> None:
         c = out.control
