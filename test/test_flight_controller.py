@@ -3,8 +3,10 @@ started by the launcher with ``controller="paper"``, recorded.
 
 - two runs (each in its own domain, at the same time) are identical message for message on the
   body state and the control topic (determinism), and the bag holds every control message;
-- the bus run equals the in-process closed loop (insect_sim.dynamics.closed_loop, the same law,
-  kinematics and loads) to 1e-12, and the controls sent equal the in-process ones exactly;
+- the bus run equals the in-process closed loop (insect_sim.dynamics.closed_loop, the same law
+  on the same design plant built the node's way, kinematics and loads) to 1e-12, and the controls
+  sent equal the in-process ones exactly; also with ``inflow uniform`` and ``aero
+  paper_derivatives`` (one run each);
 - a bad control parameter is refused by the node with one ERROR line (test/test_bad_inputs.py has
   the rows for every parameter; here the launcher's view: the graph does not start).
 
@@ -17,6 +19,7 @@ import dataclasses
 import threading
 
 import numpy as np
+import pytest
 
 from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_STATE, qualified
 from insect_sim.graph.launcher import Launcher, hover_graph, ros_param
@@ -45,19 +48,39 @@ def _payloads(path, topic):
     return [m.data for m in open_bag(path).messages({topic})]
 
 
-def _in_process():
+def _in_process(inflow="none", aero="blade_element"):
+    """The graph's run in-process; the law on the node's default plant (the wingbeat plant of
+    this load model, control_law.DEFAULT_PLANT), built as the node builds it."""
     from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import make_law
+    from insect_stability.control_law import DEFAULT_PLANT, make_law
     from insect_sim.dynamics.closed_loop import run_closed_loop
     from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
     from insect_sim.dynamics.orbit import find_periodic_orbit
+    from insect_sim.dynamics.wingbeat_plant import simulation_plant
     from insect_sim.graph.sim_setup import build_setup
-    system = build_setup("hoverfly", SPW, "midpoint").system
+    system = build_setup("hoverfly", SPW, "midpoint", inflow, aero).system
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
     due = {e["at_step"]: [parse_request(list(e["values"]), list(e["values"].values()), DisturbanceLimits(), system,
                                         e["at_step"] * system.dt_s)] for e in SCRIPT}
-    law = make_law(analyse_insect("hoverfly", with_paper_check=False), "paper")
+    law = make_law(analyse_insect("hoverfly", with_paper_check=False), "paper",
+                   plant=simulation_plant(DEFAULT_PLANT, system, "midpoint"))
+    assert law.plant == "wingbeat"
     return run_closed_loop(system, orbit, law, WINGBEATS * SPW, "midpoint", due)
+
+
+def _assert_bus_equals_in_process(path, ref):
+    states = _messages(path, qualified(TOPIC_STATE))
+    controls = _messages(path, qualified(TOPIC_CONTROL))
+    assert [m.step_index for m in states] == list(range(WINGBEATS * SPW + 1))
+    bus = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m] for m in states])
+    scale = np.max(np.abs(ref.states), axis=0)
+    assert np.max(np.abs(bus - ref.states) / scale) < 1e-12
+    # the controls sent: the same law on the same floats
+    sent = np.array([[m.stroke_amplitude_rad, m.mean_stroke_rad, m.alpha_equal_rad, m.alpha_differential_rad]
+                     for m in controls])
+    np.testing.assert_array_equal(sent[:len(ref.outputs)], ref.controls())
+    assert np.max(np.abs(sent[:, 1])) > 1e-4          # the controller did act (dphibar, rad)
+    return controls
 
 
 def test_controlled_graph_is_deterministic_and_equals_the_in_process_closed_loop(ros_env, ros_domains, tmp_path):
@@ -91,16 +114,20 @@ def test_controlled_graph_is_deterministic_and_equals_the_in_process_closed_loop
     assert not controls[0].measured and all(m.measured for m in controls[1:])
     assert [m.measured_wingbeat_index for m in controls[1:]] == list(range(WINGBEATS + 1))
 
-    ref = _in_process()
-    bus = np.array([[m.u_m_s, m.w_m_s, m.q_rad_s, m.theta_rad, m.x_m, m.z_m] for m in states])
-    scale = np.max(np.abs(ref.states), axis=0)
-    assert np.max(np.abs(bus - ref.states) / scale) < 1e-12
-    # the controls sent: the same law on the same floats
-    sent = np.array([[m.stroke_amplitude_rad, m.mean_stroke_rad, m.alpha_equal_rad, m.alpha_differential_rad]
-                     for m in controls])
-    np.testing.assert_array_equal(sent[:len(ref.outputs)], ref.controls())
-    assert np.max(np.abs(sent[:, 1])) > 1e-4          # the controller did act (dphibar, rad)
+    _assert_bus_equals_in_process(paths[0], _in_process())
     assert all(m.design == "paper" and m.saturated_wingbeats == 0 for m in controls)
+
+
+@pytest.mark.parametrize("inflow, aero", [("uniform", "blade_element"), ("none", "paper_derivatives")])
+def test_controlled_graph_equals_in_process_for_the_other_load_models(ros_env, ros_domains, tmp_path, inflow, aero):
+    """The controller's plant and the graph's loads from the same load model (one run each)."""
+    path = tmp_path / "run.mcap"
+    env = {**ros_env, "ROS_DOMAIN_ID": str(ros_domains())}
+    result = Launcher(_graph(record=str(path), controller="paper", inflow=inflow, aero=aero), env=env,
+                      echo=lambda line: None, stop_timeout_s=HANG_GUARD_S,
+                      stall_timeout_s=HANG_GUARD_S).run(timeout_s=3 * HANG_GUARD_S)
+    assert result.exit_code == 0, result.message
+    _assert_bus_equals_in_process(path, _in_process(inflow, aero))
 
 
 def test_controller_off_changes_nothing_in_the_graph():

@@ -29,7 +29,7 @@ from insect_stability.control_law import ControlLaw, ControlOutput, control_upda
 from .body_wing import BodyWingSystem
 from .disturbance_requests import DisturbanceRequest, apply_request
 from .orbit import PeriodicOrbit
-from .stepper import advance, aero_sample, kinematics_time_s
+from .stepper import AeroSample, advance, aero_sample, kinematics_time_s
 from .trajectory import StatusMonitor
 
 
@@ -38,6 +38,24 @@ def wingbeat_sample_times(system: BodyWingSystem, strategy: str) -> np.ndarray:
     (:func:`kinematics_time_s`) plus one period: wingbeat 1 of a three-wingbeat window."""
     return system.kinematics.period_s + np.array([kinematics_time_s(system, i, strategy)
                                                   for i in range(system.steps_per_wingbeat)])
+
+
+def model_aero_sample(system: BodyWingSystem, angles: WingAngles, y, step: int, strategy: str) -> AeroSample:
+    """The loads of step ``step`` under the system's load model, as the aero node computes them
+    (``AeroNode.model_loads``): :func:`aero_sample` at the state the strips see with the uniform
+    inflow (``InflowShift.shifted``), or, with paper_derivatives, at the reference orbit x_o(t)
+    of the step's kinematics time plus the paper's derivatives times the deviation
+    (``DeviationLoads.loads``); blade_element: :func:`aero_sample` itself."""
+    dl = system.deviation_loads
+    if dl is not None:
+        reference = dl.reference(kinematics_time_s(system, step, strategy))
+        base = aero_sample(system, angles, reference, breakdown=False)
+        fx, fz, my = dl.loads(base.as_tuple(), reference, float(y[0]), float(y[1]), float(y[2]))
+        return AeroSample(base.t_s, float(fx), float(fz), float(my))
+    if system.inflow_shift is not None:
+        u, w = system.inflow_shift.shifted(float(y[0]), float(y[1]), float(y[2]))
+        return aero_sample(system, angles, (u, w, float(y[2])), breakdown=False)
+    return aero_sample(system, angles, y, breakdown=False)
 
 
 def controlled_wingbeat_angles(system: BodyWingSystem, wingbeat: int, strategy: str,
@@ -117,7 +135,7 @@ def run_closed_loop(system: BodyWingSystem, orbit: PeriodicOrbit, law: ControlLa
             if k % n == 0:
                 beat = controlled_wingbeat_angles(system, k // n, strategy, controls)
             angles = beat.at(k % n)
-        y = advance(system, y, aero_sample(system, angles, y, breakdown=False), k * dt, dt)
+        y = advance(system, y, model_aero_sample(system, angles, y, k, strategy), k * dt, dt)
     return ClosedLoopRun(np.array(states), np.array(devs), tuple(outputs), diverged)
 
 

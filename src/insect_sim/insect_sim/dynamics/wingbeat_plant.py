@@ -4,7 +4,8 @@ periodic orbit, with the control inputs as the kinematics blend them in (docs/co
 
 The transition over wingbeat k, from the deviation x_k at its first step to x_{k+1}, runs the
 functions the nodes run (:func:`insect_sim.dynamics.closed_loop.controlled_wingbeat_angles`,
-:func:`insect_sim.dynamics.stepper.aero_sample`, :func:`insect_sim.dynamics.stepper.advance`,
+:func:`insect_sim.dynamics.closed_loop.model_aero_sample` (the aero node's loads under the
+graph's load model), :func:`insect_sim.dynamics.stepper.advance`,
 the steps of :func:`insect_sim.dynamics.closed_loop.run_closed_loop`). Its angles feel the
 controls of three wingbeats: u_{k-1} over the first half of the pronation blend, u_k, and
 u_{k+1} over the last half (insect_aero.kinematics.controlled_wing_angles), so
@@ -28,9 +29,9 @@ from insect_stability.control import WingbeatPlant
 from insect_stability.control_law import ControlLawError, check_plant
 
 from .body_wing import BodyWingSystem
-from .closed_loop import controlled_wingbeat_angles
+from .closed_loop import controlled_wingbeat_angles, model_aero_sample
 from .orbit import PeriodicOrbit, find_periodic_orbit
-from .stepper import advance, aero_sample
+from .stepper import advance
 
 #: central-difference steps (non-dimensional state; rad of input), see :func:`step_convergence`
 STATE_STEP_ND = 1e-5
@@ -50,7 +51,7 @@ def wingbeat_transition(system: BodyWingSystem, orbit: PeriodicOrbit, strategy: 
     dt = system.dt_s
     for i in range(n):
         k = n + i
-        y = advance(system, y, aero_sample(system, beat.at(i), y, breakdown=False), k * dt, dt)
+        y = advance(system, y, model_aero_sample(system, beat.at(i), y, k, strategy), k * dt, dt)
     return sc.state_to_nd(y) - orbit.samples_nd[0]
 
 
