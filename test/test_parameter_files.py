@@ -43,7 +43,6 @@ def test_file_parameters_are_declared_by_the_nodes(ros_context):
                       (EstimatorNode, "stability_estimator"), (DynamicsNode, "dynamics"),
                       (FlightControllerNode, "flight_controller")):
         values = {**common, **data[f"/**/{name}"]["ros__parameters"]}
-        if cls is FlightControllerNode:
         node = cls(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
         try:
             assert node.get_name() == name

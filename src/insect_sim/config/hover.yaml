@@ -46,6 +46,7 @@
 /**/flight_controller:        # ros2 run insect_sim flight_controller (with wing_kinematics controlled: true)
   ros__parameters:
     design: paper
+    plant: wingbeat
     delay_wingbeats: 1
     input_weight_scale: 100.0
     input_limit_deg: 10.0
