@@ -27,6 +27,7 @@ from insect_sim.dynamics.closed_loop import (controlled_wingbeat_angles, decay_r
 from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.stepper import advance, aero_sample, kinematics_time_s
+from insect_sim.dynamics.wingbeat_plant import wingbeat_plant
 from insect_sim.graph.sim_setup import build_setup
 
 SPW = 32
@@ -135,10 +136,11 @@ def test_blend_keeps_angles_continuous_across_a_control_change():
 
 def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analyses):
     """The issue's run (item 5): 2000 wingbeats, a disturbance every 50, each decays; then the
-    closed loop identified from the same run with the inputs known, against the design."""
+    closed loop identified from the same run with the inputs known, against the design (on the
+    node's default plant, the wingbeat-resolved map)."""
     wingbeats = 2000
-    law = make_law(analyses["hoverfly"], "paper")
     system, orbit = _sim("hoverfly")
+    law = make_law(analyses["hoverfly"], "paper", plant=wingbeat_plant(system, orbit, "midpoint"))
     due = _every_50(system, wingbeats)
     run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
     assert run.diverged_at_step is None
@@ -153,11 +155,27 @@ def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analys
     assert run.outputs[-1].saturated_wingbeats == 0
     ident = identify_closed_loop(x, run.controls()[:wingbeats + 1], law, skip=[j - 1 for j in starts])
     assert np.all(ident.fit_r2 > 0.999)
-    # measured (docs/control.md §7): the slowest root within 0.1 %, the others 6-7 % from the
-    # design (the wingbeat-resolved input path against the cycle-average B); bound with margin
-    assert ident.relative_difference[np.argmin(np.abs(ident.design_eigenvalues_uc))] < 0.01
-    assert np.all(ident.relative_difference < 0.10), ident.relative_difference
+    # measured (docs/control.md §7): 0.04, 0.04, 0.07 % (the cycle-average plant: 0.1, 6.9, 6.4 %)
+    assert np.all(ident.relative_difference < 0.005), ident.relative_difference
     assert np.all(ident.closed_eigenvalues_uc.real < 0)
+
+
+@pytest.mark.parametrize("insect", ["dronefly", "bumblebee"])
+def test_identified_closed_loop_is_the_design_on_the_wingbeat_plant(insect):
+    """Issue 12's floor (5 %) for the dronefly and bumblebee, 400 wingbeats as docs/control.md
+    §7; on the cycle-average plant the same runs give up to 9.1 and 8.0 %."""
+    wingbeats = 400
+    system, orbit = _sim(insect)
+    law = make_law(analyse_insect(insect, with_paper_check=False), "paper",
+                   plant=wingbeat_plant(system, orbit, "midpoint"))
+    due = _every_50(system, wingbeats)
+    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
+    assert run.diverged_at_step is None
+    starts = sorted(k // SPW for k in due)
+    ident = identify_closed_loop(run.stroboscopic(SPW), run.controls()[:wingbeats + 1], law,
+                                 skip=[j - 1 for j in starts])
+    # measured: dronefly 0.23, 0.03, 0.16 %; bumblebee 0.35, 1.04, 0.62 % (lqr: up to 2.9 %)
+    assert np.all(ident.relative_difference < 0.025), ident.relative_difference
 
 
 def test_with_a_dither_the_open_loop_a_is_identified_from_the_closed_loop_run(analyses):

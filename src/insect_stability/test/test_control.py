@@ -185,3 +185,46 @@ def test_lower_gain_margin_of_the_pitch_loop_is_where_the_closed_loop_turns_unst
         k = d.gain.copy()
         k[0] *= pitch.gain_margin_lower * factor
         assert (np.max(np.linalg.eigvals(study.a_nd - b @ k).real) < 0) == stable
+
+
+@pytest.mark.parametrize("delay", [1, 2])
+def test_sampled_design_on_a_three_term_plant_against_a_simulation(hoverfly, delay):
+    """The plant x_{k+1} = Phi x_k + Gamma_prev u_{k-1} + Gamma u_k + Gamma_next u_{k+1} (the
+    wingbeat plant's form; here the cycle-average map with a fifth of Gamma moved to each
+    neighbour): the design's closed loop (control.delayed_model, dlqr, sampled_closed_loop)
+    against a step-by-step run, and the augmented model's F - G K against sampled_closed_loop."""
+    from insect_stability.control_design import sampled_design
+    ca = ctl.cycle_average_plant(hoverfly.eigen.system_matrix_nd, hoverfly.input_matrix_nd,
+                                 hoverfly.scales.wingbeat_period_nd)
+    plant = ctl.WingbeatPlant(ca.phi, 0.6 * ca.gamma, 0.2 * ca.gamma, 0.2 * ca.gamma, ca.period_nd, "wingbeat")
+    s = sampled_design(plant, ("dphibar", "dPhi"), delay, 1.0)
+    assert s.stable and s.plant == "wingbeat" and s.controller.memory == delay + 1
+    g, gp, gn = plant.columns([CONTROL_NAMES.index(n) for n in s.inputs])
+    f_aug, g_aug = ctl.delayed_model(plant.phi, g, delay, gp, gn)
+    k_aug = np.hstack([s.controller.k_state, *s.controller.k_inputs])
+    z_aug = np.sort_complex(np.linalg.eigvals(f_aug - g_aug @ k_aug))
+    t = ctl.sampled_closed_loop(plant.phi, g, s.controller, delay, gp, gn)
+    z = np.linalg.eigvals(t)
+    # the roots that matter (|z| > 0.01; near zero both have clusters of roots from the
+    # memories, defective and so ill-conditioned)
+    for root in z_aug[np.abs(z_aug) > 0.01]:
+        assert np.min(np.abs(z - root)) < 1e-9
+    for actual in (delay, delay + 1):
+        t = ctl.sampled_closed_loop(plant.phi, g, s.controller, actual, gp, gn)
+        m = s.controller.memory
+        x = [np.array([0.02, -0.01, 0.005, 0.05])]
+        u = {k: np.zeros(2) for k in range(-m - 1, actual + 1)}   # inputs before the first measurement
+
+        def law(k):              # u_k from x_{k-actual} and u_{k-m} .. u_{k-1}
+            return s.controller.control(x[k - actual], [u[k - 1 - i] for i in range(m)])
+        for k in range(120):
+            if k + 1 - actual >= 0 and k + 1 not in u:
+                u[k + 1] = law(k + 1)
+            x.append(plant.phi @ x[k] + gp @ u[k - 1] + g @ u[k] + gn @ u[k + 1])
+            if k + 1 >= actual and k + 1 not in u:
+                u[k + 1] = law(k + 1)
+        k0 = actual + 2
+        xi = np.concatenate([*(x[k0 - i] for i in range(actual + 1)), *(u[k0 - 1 - i] for i in range(m))])
+        for _ in range(50):
+            xi = t @ xi
+        assert xi[:4] == pytest.approx(x[k0 + 50], rel=1e-9, abs=1e-14)
