@@ -339,6 +339,11 @@ add('control-weight-scale-zero', (*CTL, '--input-weight-scale', '0'),
 add('control-weight-scale-nan', (*CTL, '--input-weight-scale', 'nan'),
     r"argument --input-weight-scale: must be finite, got 'nan'")
 add('control-unknown-insect', ('control', '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
+add('control-plant-unknown', (*CTL, '--plant', 'exact'), r"argument --plant: invalid choice: 'exact'")
+add('control-steps-per-wingbeat-4', (*CTL, '--steps-per-wingbeat', '4'), r'--steps-per-wingbeat: .*at least 8')
+add('control-steps-per-wingbeat-text', (*CTL, '--steps-per-wingbeat', 'x'), r'--steps-per-wingbeat: .*not an integer')
+add('control-steps-per-wingbeat-cycle-average', (*CTL, '--plant', 'cycle_average', '--steps-per-wingbeat', '32'),
+    r'--steps-per-wingbeat: needs --plant wingbeat')
 add('control-insect-yaml', ('control', '--insect', '{yaml}'), rf'{YAML_FILE}: table1\.mass_mg: ',
     t1('mass_mg', 'abc'))
 add('trim-fails-control', ('control', '--insect', '{yaml}'), TRIM, HEAVY)
@@ -416,6 +421,10 @@ for value, reason in (('3', r'the dither must be >= 0 and <= 2 deg, got 3 deg'),
     add(f'launch-dither-{value}', (*LAUNCH, '--controller', 'paper', '--dither-deg', value), rf'--dither-deg: .*{reason}')
 add('launch-controller-options-without-controller', (*LAUNCH, '--controller-delay', '2'),
     r'--controller-delay: needs --controller paper or lqr')
+add('launch-controller-plant-unknown', (*LAUNCH, '--controller', 'paper', '--controller-plant', 'exact'),
+    r"--controller-plant: invalid choice: 'exact'")
+add('launch-controller-plant-without-controller', (*LAUNCH, '--controller-plant', 'wingbeat'),
+    r'--controller-plant: needs --controller paper or lqr')
 for value, reason in (('/h f', 'only letters'), ('/', 'root namespace'), ('/hf/', 'trailing'),
                       ('/2hf', 'must not start with a digit'), ('a//b', 'empty name')):
     add(f'launch-namespace-{value}', (*LAUNCH, '--namespace', value),
@@ -611,13 +620,14 @@ add('smoke-timeout-nan', ('smoke', '--timeout', 'nan'), r'--timeout: .*finite')
 add('smoke-timeout-negative', ('smoke', '--timeout', '-5'), r'--timeout: .*positive')
 
 # -- node executables with bad ROS parameters (one ERROR line, non-zero exit)
+FC = ('flight_controller', '--ros-args', '-p')
 for node in NODES:
     add(f'node-{node}-unknown-insect', (node, '--ros-args', '-p', 'insect:=nosuchinsect'),
         r"ERROR.*parameter insect: unknown insect 'nosuchinsect'", how='node')
 # the load-model parameters (graph/sim_setup.py): inflow on every node of the lock-step, aero on
-# those that run the loads (the visualizer draws the geometry only and the flight controller's
-# design is docs/control.md's: neither declares a load model)
-for node in (n for n in NODES if n not in ('visualizer_node', 'flight_controller')):
+# those that run the loads and on the flight controller (its wingbeat plant runs them); the
+# visualizer draws the geometry only and declares no load model
+for node in (n for n in NODES if n != 'visualizer_node'):
     add(f'node-{node}-inflow-local', (node, '--ros-args', '-p', 'inflow:=local'),
         r"ERROR.*parameter inflow: inflow 'local': the wingbeat-resolved simulation takes none or uniform",
         how='node')
@@ -625,7 +635,7 @@ for node in (n for n in NODES if n not in ('visualizer_node', 'flight_controller
         r"ERROR.*parameter inflow: inflow 'uniform:9': induced_power_factor must be in \[0\.5, 3\]", how='node')
     add(f'node-{node}-inflow-number', (node, '--ros-args', '-p', 'inflow:=1.5'),
         r'ERROR.*parameter inflow: ', how='node')
-for node in ('dynamics_node', 'aero_node', 'estimator_node'):
+for node in ('dynamics_node', 'aero_node', 'estimator_node', 'flight_controller'):
     add(f'node-{node}-aero-unknown', (node, '--ros-args', '-p', 'aero:=cfd'),
         r"ERROR.*parameter aero: unknown aero model 'cfd'", how='node')
     add(f'node-{node}-aero-not-paper-insect', (node, '--ros-args', '-p', 'aero:=paper_derivatives',
@@ -639,6 +649,8 @@ for node in ('kinematics_node', 'dynamics_node', 'aero_node'):
         r'ERROR.*parameter steps_per_wingbeat: ', how='node')
     add(f'node-{node}-load-mode', (node, '--ros-args', '-p', 'load_mode:=bogus'),
         r"ERROR.*parameter load_mode: 'bogus'", how='node')
+add('node-flight_controller-load-mode', (*FC, 'load_mode:=bogus'), r"ERROR.*parameter load_mode: 'bogus'",
+    how='node')
 add('node-dynamics-steps-text', ('dynamics_node', '--ros-args', '-p', 'steps_per_wingbeat:=abc'),
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
 add('node-dynamics-insect-yaml', ('dynamics_node', '--ros-args', '-p', 'insect:={yaml}'),
@@ -674,7 +686,6 @@ add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
 add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', 'controlled:=maybe'),
     r'ERROR.*parameter controlled: ', how='node')
-FC = ('flight_controller', '--ros-args', '-p')
 for param, value, reason in (
         ('design', 'pid', r"'pid' is not one of paper, lqr"),
         ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
@@ -682,7 +693,9 @@ for param, value, reason in (
         ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
         ('input_limit_deg', '.nan', ''), ('steps_per_wingbeat', '4', ''),
         ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', ''),
-        ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE")):
+        ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE"),
+        ('plant', 'exact', r"the plant must be one of wingbeat, cycle_average, got 'exact'"),
+        ('plant', '3', r"")):
     add(f'node-flight-controller-{param}-{value}', (*FC, f'{param}:={value}'), rf'ERROR.*parameter {param}: {reason}',
         how='node')
 add('executable-flight-controller-design', (*FC, 'design:=pid'), r"ERROR.*parameter design: 'pid'",
