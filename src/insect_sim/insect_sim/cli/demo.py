@@ -181,6 +181,7 @@ def closed_loop_stage(args, hover, out: Path):
 
     from insect_sim.dynamics.closed_loop import decay_ratios, every_n_wingbeats, run_closed_loop
     from insect_sim.dynamics.orbit import find_periodic_orbit
+    from insect_sim.dynamics.wingbeat_plant import wingbeat_plant
     from insect_sim.graph.sim_setup import build_setup
     w, spw = CLOSED_LOOP_WINGBEATS, CLOSED_LOOP_STEPS_PER_WINGBEAT
     _stage(4, f"open vs closed loop in-process: flight controller 'paper', {w} wingbeats, a disturbance every 50 "
@@ -189,9 +190,10 @@ def closed_loop_stage(args, hover, out: Path):
         # the in-process loop is the blade-element model without induced velocity: its own A and B
         from insect_stability.analysis import analyse_insect
         hover = analyse_insect(hover.insect, with_paper_check=False)
-    law = make_law(hover, "paper")
     system = build_setup(args.insect, spw, "midpoint").system
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
+    # the flight controller's default design plant (control_law.DEFAULT_PLANT)
+    law = make_law(hover, "paper", plant=wingbeat_plant(system, orbit, "midpoint"))
     due = every_n_wingbeats(system, w, CLOSED_LOOP_AMPLITUDE)
     first = min(due)
     opened = run_closed_loop(system, orbit, None, OPEN_LOOP_WINGBEATS * spw, "midpoint", {first: due[first]})
@@ -202,7 +204,8 @@ def closed_loop_stage(args, hover, out: Path):
     end = (f"diverged at wingbeat {opened.diverged_at_step / spw:.1f} (hard limit)" if opened.diverged_at_step
            is not None else f"{OPEN_LOOP_WINGBEATS} wingbeats, max |δθ| {np.max(np.abs(opened.deviation_nd[:, 3])):.3g} rad")
     data = OpenClosedData(
-        hover.insect.name, f"paper (dphibar, dPhi), D = {law.delay_wingbeats}, s = {law.input_weight_scale:g}, "
+        hover.insect.name, f"paper (dphibar, dPhi), {law.plant} plant, D = {law.delay_wingbeats}, "
+                           f"s = {law.input_weight_scale:g}, "
                            f"limit {np.degrees(law.limit_rad):g} deg",
         f"du_nd = {CLOSED_LOOP_AMPLITUDE:g} at wingbeat {first // spw}", opened.stroboscopic(spw), end,
         x[:OPEN_LOOP_WINGBEATS + 1], np.linalg.eigvals(hover.eigen.system_matrix_nd), ident.design_eigenvalues_uc,
