@@ -686,6 +686,8 @@ add('node-estimator-steps-4', ('estimator_node', '--ros-args', '-p', 'steps_per_
     r'ERROR.*parameter steps_per_wingbeat: ', how='node')
 add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', 'controlled:=maybe'),
     r'ERROR.*parameter controlled: ', how='node')
+add('node-dynamics-controlled-text', ('dynamics_node', '--ros-args', '-p', 'controlled:=maybe'),
+    r'ERROR.*parameter controlled: ', how='node')
 for param, value, reason in (
         ('design', 'pid', r"'pid' is not one of paper, lqr"),
         ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),

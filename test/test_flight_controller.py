@@ -21,7 +21,7 @@ import threading
 import numpy as np
 import pytest
 
-from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_STATE, qualified
+from insect_sim.graph.contract import TOPIC_CONTROL, TOPIC_STATE, TOPIC_TF, qualified
 from insect_sim.graph.launcher import Launcher, hover_graph, ros_param
 
 SPW = 32
@@ -114,8 +114,38 @@ def test_controlled_graph_is_deterministic_and_equals_the_in_process_closed_loop
     assert not controls[0].measured and all(m.measured for m in controls[1:])
     assert [m.measured_wingbeat_index for m in controls[1:]] == list(range(WINGBEATS + 1))
 
-    _assert_bus_equals_in_process(paths[0], _in_process())
+    ref = _in_process()
+    _assert_bus_equals_in_process(paths[0], ref)
     assert all(m.design == "paper" and m.saturated_wingbeats == 0 for m in controls)
+    _assert_wing_frames_follow_the_controls(paths[0], ref)
+
+
+def _assert_wing_frames_follow_the_controls(path, ref):
+    """/tf's wing frames (every 4th step, the dynamics node's default) are those of the applied
+    controls (graph.frames.ControlledWingFlap fed with the in-process run's outputs), and differ
+    from the trim's once the controller acts."""
+    from insect_sim.graph.frames import ControlledWingFlap, WingFlapCache
+    from insect_sim.graph.sim_setup import build_setup
+    system = build_setup("hoverfly", SPW, "midpoint").system
+    applied, trim = ControlledWingFlap(system), WingFlapCache(system)
+    tf = _messages(path, TOPIC_TF)
+    dt = system.dt_s
+    steps = [round((m.transforms[0].header.stamp.sec + m.transforms[0].header.stamp.nanosec * 1e-9) / dt) for m in tf]
+    assert steps == list(range(0, WINGBEATS * SPW + 1, 4))
+    outputs = sorted(ref.outputs, key=lambda o: o.wingbeat_index)
+    moved = 0.0
+    for k, m in zip(steps, tf):
+        for o in outputs:
+            if o.wingbeat_index <= k // SPW + 1:
+                applied.add(o.wingbeat_index, o.control)
+        want = applied.quaternions(k)
+        wings = {t.child_frame_id.removesuffix("_wing"): t.transform.rotation for t in m.transforms[1:]}
+        assert set(wings) == set(want)
+        for side, q in want.items():
+            r = wings[side]
+            assert (r.x, r.y, r.z, r.w) == q, (k, side)
+            moved = max(moved, float(np.max(np.abs(np.array(q) - np.array(trim.quaternions(k)[side])))))
+    assert moved > 1e-4, moved
 
 
 @pytest.mark.parametrize("inflow, aero", [("uniform", "blade_element"), ("none", "paper_derivatives")])

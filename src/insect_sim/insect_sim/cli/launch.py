@@ -257,7 +257,11 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
     def make():
         nodes = []
         if controlled:
+            from insect_sim.graph.contract import TOPIC_CONTROL
+            # the dynamics node's wing frames follow the controls: it must have every one of them
+            required = [f"{TOPIC_CONTROL}=wing_kinematics", f"{TOPIC_CONTROL}=dynamics"]
             nodes.append(FlightControllerNode(parameter_overrides=[*model, Parameter("design", value=args.controller),
+                                                                   Parameter("required_subscribers", value=required),
                                                                    *control], **graph))
         nodes += [KinematicsNode(parameter_overrides=[*sim, Parameter("use_sim_time", value=True),
                                                       Parameter("controlled", value=controlled)], **graph),
@@ -266,7 +270,8 @@ def run_single_process(args, script, max_steps, options: dict) -> int:
             nodes.append(EstimatorNode(parameter_overrides=model, **graph))
         dyn = [*model, Parameter("max_steps", value=max_steps), Parameter("disturbance_script", value=json.dumps(script)),
                Parameter("min_state_subscribers", value=1 + int(not args.no_estimator) + int(controlled)),
-               Parameter("min_other_subscribers", value=int(not args.no_estimator))]
+               Parameter("min_other_subscribers", value=int(not args.no_estimator)),
+               Parameter("controlled", value=controlled)]
         nodes.append(DynamicsNode(parameter_overrides=dyn, **graph))
         return nodes
 

@@ -141,3 +141,44 @@ class WingFlapCache:
             self._by_phase[phase] = {side: quaternion_from_matrix(wing_rotation(angles, side))
                                      for side in WING_SIDES}
         return self._by_phase[phase]
+
+
+class ControlledWingFlap:
+    """Quaternions of root -> wing for both wings at step k's time under the controls the
+    kinematics node applied (``controls[j]`` of wingbeat j, :meth:`add`), from the same
+    function (:func:`insect_aero.kinematics.controlled_wing_angles`, the previous, this and the
+    next wingbeat's controls as wingbeats 0, 1, 2, the time reduced to wingbeat 1 as
+    :func:`insect_sim.dynamics.closed_loop.wingbeat_sample_times`), at the step time.
+
+    :meth:`quaternions` is None until the controls the step's angles depend on are in: those of
+    this wingbeat and the one before, and from the blend window before the next reversal
+    (phase >= 1 - f/2, f the flip fraction: the blend is centred on the reversal, §1 of
+    docs/control.md) the next wingbeat's. Before that window the next control has no effect on
+    the angles (they are exactly the wingbeat's own), so this wingbeat's stands in for it."""
+
+    def __init__(self, system):
+        self._system = system
+        self._controls: dict = {}
+
+    def add(self, wingbeat: int, control) -> None:
+        self._controls[int(wingbeat)] = control
+        for old in [k for k in self._controls if k < wingbeat - 3]:
+            del self._controls[old]
+
+    def quaternions(self, step: int) -> dict[str, tuple[float, float, float, float]] | None:
+        from insect_aero.kinematics import ZERO_CONTROL, controlled_wing_angles
+        from insect_sim.dynamics.stepper import kinematics_time_s
+        n = self._system.steps_per_wingbeat
+        wingbeat, phase = divmod(int(step), n)
+        # conservative by 1e-9 at the window's edge: asking for the next control where it is
+        # not used only waits for it, it does not change the angles
+        needs_next = phase / n + 0.5 * self._system.kinematics.flip_fraction >= 1.0 - 1e-9
+        needed = [k for k in (wingbeat - 1, wingbeat, wingbeat + 1 if needs_next else wingbeat) if k >= 0]
+        if any(k not in self._controls for k in needed):
+            return None
+        own = self._controls[wingbeat]
+        window = (self._controls[wingbeat - 1] if wingbeat > 0 else ZERO_CONTROL, own,
+                  self._controls[wingbeat + 1] if needs_next else own)
+        t = self._system.kinematics.period_s + kinematics_time_s(self._system, phase, "step")
+        angles = controlled_wing_angles(self._system.kinematics, window, np.array([t]))
+        return {side: quaternion_from_matrix(wing_rotation(angles, side)) for side in WING_SIDES}

@@ -391,7 +391,8 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
             "insect_sim.nodes.flight_controller_node",
             {**sim, **model, "design": controller,
              **(controller_options or {}),
-             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", *recorder]]},
+             # the dynamics node's wing frames on /tf follow the controls too (controlled below)
+             "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in ["wing_kinematics", "dynamics", *recorder]]},
             namespace=namespace)))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
@@ -409,7 +410,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
             namespace=namespace)))
     specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
                                                      namespace=namespace)))
-    dyn = {**sim, **model, "max_steps": max_steps,
+    dyn = {**sim, **model, "max_steps": max_steps, **({"controlled": True} if controlled else {}),
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers + int(controlled),
            "min_clock_subscribers": 1 + rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,

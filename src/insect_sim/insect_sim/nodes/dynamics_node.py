@@ -21,7 +21,11 @@ Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odome
 frame tree on /tf (tf2_msgs/TFMessage: odom -> base_link and <side>_wing_root -> <side>_wing in
 one message), every ``standard_topics_every_n_steps`` steps, published after the step's /clock
 (while the aero node computes); the hinges base_link -> <side>_wing_root once on /tf_static
-(transient local). The aero node publishes the WrenchStamped every step.
+(transient local). With ``controlled`` the wing frames follow the flight controller's inputs as
+the kinematics node applies them (``insect_sim.graph.frames.ControlledWingFlap``, the controls
+from ``flight_control``): a step's standard views wait until the controls its angles depend on
+are in, so their values never depend on timing. The aero node publishes the WrenchStamped every
+step.
 """
 
 from __future__ import annotations
@@ -42,12 +46,13 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, SERVICE_INJECT, SERVICE_QOS,
-                                       SERVICE_RESET, TOPIC_CLOCK,
+                                       SERVICE_RESET, TOPIC_CLOCK, TOPIC_CONTROL,
                                        TOPIC_EVENTS, TOPIC_KINEMATICS, TOPIC_ODOM, TOPIC_STATE, TOPIC_TF,
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
 from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
 from insect_sim.graph.process import parameter_value, run_nodes
-from insect_msgs.msg import BodyState, DisturbanceEvent
+from insect_aero.kinematics import ControlInputs
+from insect_msgs.msg import BodyState, DisturbanceEvent, FlightControl
 from tf2_msgs.msg import TFMessage
 from insect_msgs.srv import InjectDisturbance
 
@@ -57,7 +62,8 @@ from insect_sim.dynamics.disturbances import DisturbanceError
 from insect_sim.dynamics.orbit import find_periodic_orbit
 from insect_sim.dynamics.stepper import AeroSample, advance
 from insect_sim.dynamics.trajectory import STATUS_DIVERGED, STATUS_NONLINEAR, STATUS_OK, StatusMonitor
-from insect_sim.graph.frames import (FRAME_BASE, FRAME_ODOM, WING_SIDES, WingFlapCache, fill_transform, wing_frame,
+from insect_sim.graph.frames import (FRAME_BASE, FRAME_ODOM, WING_SIDES, ControlledWingFlap, WingFlapCache,
+                                     fill_transform, wing_frame,
                                      wing_root_frame, wing_root_pose)
 from insect_sim.graph.cdr import FlatLayout
 from insect_sim.graph.convert import fill_odometry, longitudinal_loads_from_wrench, stamp_from_seconds, stamp_parts
@@ -184,7 +190,14 @@ class DynamicsNode(Node):
         self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
         self._pub_tf_static = self.create_publisher(TFMessage, TOPIC_TF_STATIC, LATCHED_QOS)
         self._publish_wing_roots()
-        self._flap = WingFlapCache(s.system)
+        self._controlled = self.declare_parameter("controlled", False, ParameterDescriptor(
+            description=f"the wing frames on /tf follow the flight controller's inputs from {TOPIC_CONTROL} "
+                        "(as the kinematics node with controlled: true applies them; false: the trim kinematics)",
+            read_only=True)).value
+        self._flap = ControlledWingFlap(s.system) if self._controlled else WingFlapCache(s.system)
+        self._standard_queue: list[tuple[int, object, np.ndarray]] = []
+        if self._controlled:
+            self._sub_control = LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS)
         # the aero node's total wrench of step k (REP 103 base_link); its header stamp is t_k
         # the lock-step messages as bytes (graph/cdr.py FlatLayout): no message objects on the path
         self._state_layout, self._clock_layout = FlatLayout(BodyState), FlatLayout(Clock)
@@ -343,9 +356,25 @@ class DynamicsNode(Node):
             sc.time_nd(t), *dev.tolist(), self._status]))
         self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
         if self._std_every and k % self._std_every == 0:
-            self._publish_standard(stamp_from_seconds(t), self._y)
+            self._standard_queue.append((k, stamp_from_seconds(t), self._y.copy()))
+            self._publish_standard_due()
 
-    def _publish_standard(self, stamp, y) -> None:
+    def _on_control(self, msg: FlightControl) -> None:
+        self._flap.add(msg.wingbeat_index, ControlInputs(msg.stroke_amplitude_rad, msg.mean_stroke_rad,
+                                                         msg.alpha_equal_rad, msg.alpha_differential_rad))
+        self._publish_standard_due()
+
+    def _publish_standard_due(self) -> None:
+        """The queued standard views, in step order, as far as their wing frames are known."""
+        while self._standard_queue:
+            k, stamp, y = self._standard_queue[0]
+            wings = self._flap.quaternions(k)
+            if wings is None:
+                return
+            self._standard_queue.pop(0)
+            self._publish_standard(stamp, y, wings)
+
+    def _publish_standard(self, stamp, y, wings) -> None:
         odom = Odometry()
         odom.header.stamp = stamp
         odom.header.frame_id = self._frame_prefix + FRAME_ODOM
@@ -359,7 +388,7 @@ class DynamicsNode(Node):
         tf.transform.translation.z = odom.pose.pose.position.z
         tf.transform.rotation = odom.pose.pose.orientation
         transforms = [tf]
-        for side, q in self._flap.quaternions(self._k).items():
+        for side, q in wings.items():
             wing = TransformStamped()
             wing.header.stamp = stamp
             wing.header.frame_id = wing_root_frame(side, self._frame_prefix)
