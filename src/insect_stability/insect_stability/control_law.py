@@ -6,7 +6,8 @@ flight-controller node and the in-process closed-loop run both call it.
 
 Timing: the measurement x_j is the deviation from the periodic orbit at the start of wingbeat j
 (phase 0, the stroboscopic sample of the design model); from it the law computes the control of
-wingbeat j + D, u_{j+D} = -K_x x_j - sum_i K_i u_{j+i} (i = 0..D-1; control.SampledController).
+wingbeat j + D, u_{j+D} = -K_x x_j - sum_i K_i u_{j+D-M+i} (i = 0..M-1; M = D, or D + 1 on the
+wingbeat plant, whose transition also feels the input before; control.SampledController).
 The controls of wingbeats 0..D-1 are zero (nothing has been measured yet). D >= 1: the control of
 wingbeat k is blended in over the pronation centred on its start (phase -f/2 .. f/2,
 insect_aero.kinematics.controlled_wing_angles), i.e. before x_k exists.
@@ -83,8 +84,9 @@ class ControlLaw:
 
 @dataclass(frozen=True)
 class LawMemory:
-    """What the law remembers: the inputs it sent (design subset) for the next M wingbeats.
-    computations, newest first (u_{k-1}, u_{k-2}, ...), and the saturation count."""
+    """What the law remembers: the inputs it sent (design subset) for the next M wingbeats'
+    computations (M = D, or D + 1 on the wingbeat plant), newest first (u_{k-1}, u_{k-2}, ...),
+    and the saturation count."""
 
     sent: tuple[np.ndarray, ...]
     saturated_wingbeats: int = 0
