@@ -43,7 +43,8 @@ def test_json_of_one_insect(design):
         assert np.array(d["closed_loop"]["system_matrix_nd"]) == pytest.approx(acl, rel=1e-12, abs=1e-15)
     s = r["sampled_design"]
     assert s["delay_wingbeats"] == 2 and s["stable"] is True and 2 in s["tolerated_delays_wingbeats"]
-    assert len(s["gain_past_inputs"]) == 2
+    # the default plant (wingbeat) remembers D + 1 inputs: its transition also feels u_{k-D-1}
+    assert s["plant"] == "wingbeat" and len(s["gain_past_inputs"]) == 3
     assert max(abs(complex(*z)) for z in s["eigenvalues_per_wingbeat"]) == pytest.approx(s["spectral_radius"])
 
 
@@ -55,3 +56,12 @@ def test_human_output_has_the_sections():
                   "Design paper (dalpha2, dalpha1): closed-loop modes", "Sampled loop as the node runs it",
                   "run with an actual delay"):
         assert title in proc.stdout, title
+
+
+def test_cycle_average_plant_remembers_d_inputs_and_differs_from_the_wingbeat_plant():
+    docs = {plant: json.loads(_run("--insect", "hoverfly", "--design", "lqr", "--plant", plant, "--json").stdout)
+            for plant in ("cycle_average", "wingbeat")}
+    ca, wb = (docs[p]["insects"]["hoverfly"]["sampled_design"] for p in ("cycle_average", "wingbeat"))
+    assert ca["plant"] == "cycle_average" and len(ca["gain_past_inputs"]) == 1
+    assert wb["plant"] == "wingbeat" and len(wb["gain_past_inputs"]) == 2
+    assert ca["stable"] and wb["stable"] and ca["gain_state"] != wb["gain_state"]
