@@ -148,7 +148,8 @@ def _assert_wing_frames_follow_the_controls(path, ref):
     assert moved > 1e-4, moved
 
 
-@pytest.mark.parametrize("inflow, aero", [("uniform", "blade_element"), ("none", "paper_derivatives")])
+@pytest.mark.parametrize("inflow, aero", [("uniform", "blade_element"), ("local", "blade_element"),
+                                         ("none", "paper_derivatives")])
 def test_controlled_graph_equals_in_process_for_the_other_load_models(ros_env, ros_domains, tmp_path, inflow, aero):
     """The controller's plant and the graph's loads from the same load model (one run each)."""
     path = tmp_path / "run.mcap"

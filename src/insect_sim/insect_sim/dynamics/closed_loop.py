@@ -23,13 +23,15 @@ from typing import Mapping
 
 import numpy as np
 
+from insect_aero.blade_element import pair_longitudinal_loads, right_wing_load_array, wing_geometry
+from insect_aero.wing_frames import wing_frames
 from insect_aero.kinematics import ZERO_CONTROL, ControlInputs, WingAngles, controlled_wing_angles, wing_angles
 from insect_stability.control_law import ControlLaw, ControlOutput, control_update, initial_memory, startup_outputs
 
 from .body_wing import BodyWingSystem
 from .disturbance_requests import DisturbanceRequest, apply_request
 from .orbit import PeriodicOrbit
-from .stepper import AeroSample, advance, aero_sample, kinematics_time_s
+from .stepper import AeroSample, advance, aero_sample, kinematics_time_s, strip_inputs
 from .trajectory import StatusMonitor
 
 
@@ -42,20 +44,25 @@ def wingbeat_sample_times(system: BodyWingSystem, strategy: str) -> np.ndarray:
 
 def model_aero_sample(system: BodyWingSystem, angles: WingAngles, y, step: int, strategy: str) -> AeroSample:
     """The loads of step ``step`` under the system's load model, as the aero node computes them
-    (``AeroNode.model_loads``): :func:`aero_sample` at the state the strips see with the uniform
-    inflow (``InflowShift.shifted``), or, with paper_derivatives, at the reference orbit x_o(t)
-    of the step's kinematics time plus the paper's derivatives times the deviation
-    (``DeviationLoads.loads``); blade_element: :func:`aero_sample` itself."""
+    (``AeroNode.model_loads``): with paper_derivatives :func:`aero_sample` at the reference orbit
+    x_o(t) of the step's kinematics time plus the paper's derivatives times the deviation
+    (``DeviationLoads.loads``); otherwise the blade-element loads at what the strips see
+    (:func:`insect_sim.dynamics.stepper.strip_inputs`: the uniform inflow's shifted body velocity,
+    the local inflow's per-strip air), :func:`aero_sample` itself without an inflow."""
     dl = system.deviation_loads
+    u, w, q = float(y[0]), float(y[1]), float(y[2])
     if dl is not None:
         reference = dl.reference(kinematics_time_s(system, step, strategy))
         base = aero_sample(system, angles, reference, breakdown=False)
-        fx, fz, my = dl.loads(base.as_tuple(), reference, float(y[0]), float(y[1]), float(y[2]))
+        fx, fz, my = dl.loads(base.as_tuple(), reference, u, w, q)
         return AeroSample(base.t_s, float(fx), float(fz), float(my))
-    if system.inflow_shift is not None:
-        u, w = system.inflow_shift.shifted(float(y[0]), float(y[1]), float(y[2]))
-        return aero_sample(system, angles, (u, w, float(y[2])), breakdown=False)
-    return aero_sample(system, angles, y, breakdown=False)
+    u, w, air = strip_inputs(system, float(angles.stroke[0]), float(angles.stroke_rate[0]), u, w, q)
+    if air is None:
+        return aero_sample(system, angles, (u, w, q), breakdown=False)
+    geometry = wing_geometry(system.model, angles, wing_frames(angles, system.kinematics.stroke_plane_angle_rad))
+    fx, fz, my = pair_longitudinal_loads(right_wing_load_array(
+        system.model, geometry, np.array([[1.0, u, w, q, 0.0, 0.0, 0.0]]), air))
+    return AeroSample(float("nan"), float(fx[0]), float(fz[0]), float(my[0]))
 
 
 def controlled_wingbeat_angles(system: BodyWingSystem, wingbeat: int, strategy: str,
