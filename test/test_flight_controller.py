@@ -5,8 +5,8 @@ started by the launcher with ``controller="paper"``, recorded.
   body state and the control topic (determinism), and the bag holds every control message;
 - the bus run equals the in-process closed loop (insect_sim.dynamics.closed_loop, the same law
   on the same design plant built the node's way, kinematics and loads) to 1e-12, and the controls
-  sent equal the in-process ones exactly; also with ``inflow uniform`` and ``aero
-  paper_derivatives`` (one run each);
+  sent equal the in-process ones exactly; also with ``inflow uniform``, ``inflow local`` and
+  ``aero paper_derivatives`` (one run each);
 - a bad control parameter is refused by the node with one ERROR line (test/test_bad_inputs.py has
   the rows for every parameter; here the launcher's view: the graph does not start).
 
