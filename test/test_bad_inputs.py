@@ -696,6 +696,9 @@ add('node-kinematics-controlled-text', ('kinematics_node', '--ros-args', '-p', '
     r'ERROR.*parameter controlled: ', how='node')
 add('node-dynamics-controlled-text', ('dynamics_node', '--ros-args', '-p', 'controlled:=maybe'),
     r'ERROR.*parameter controlled: ', how='node')
+for value in ('0', '9', 'abc'):
+    add(f'node-kinematics-lead-wingbeats-{value}', ('kinematics_node', '--ros-args', '-p', f'lead_wingbeats:={value}'),
+        r'ERROR.*parameter lead_wingbeats: ', how='node')
 for param, value, reason in (
         ('design', 'pid', r"'pid' is not one of paper, lqr"),
         ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
