@@ -162,3 +162,9 @@ def final_wait_bound_s(line: str) -> float | None:
         return float(rest.split()[0]) if found else None
     except (ValueError, IndexError):
         return None
+
+
+#: the flight controller's parameters that define its law (graph/control_parameters.py declares
+#: them); the estimator, told the law, takes the same values (with its ``controlled``)
+CONTROL_LAW_PARAMETERS = ("plant", "load_mode", "design", "delay_wingbeats", "input_weight_scale",
+                          "input_limit_deg", "dither_deg", "dither_seed")

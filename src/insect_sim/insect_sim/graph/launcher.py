@@ -29,7 +29,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
-from insect_sim.graph.contract import (DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT, TOPIC_CLOCK,
+from insect_sim.graph.contract import (CONTROL_LAW_PARAMETERS, DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT, TOPIC_CLOCK,
                                        final_wait_bound_s, namespace_ros_args)
 from insect_stability.online_estimator import DEFAULT_METHOD
 
@@ -400,8 +400,9 @@ def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | No
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
 
 
-#: the flight controller's parameters that define its law: the estimator takes them too (controlled)
-ESTIMATOR_LAW_PARAMETERS = ("delay_wingbeats", "input_weight_scale", "input_limit_deg", "dither_deg", "dither_seed")
+#: the controller options the estimator gets too (it builds the same law: graph/control_parameters;
+#: design and load_mode are passed as graph settings)
+ESTIMATOR_LAW_PARAMETERS = tuple(p for p in CONTROL_LAW_PARAMETERS if p not in ("design", "load_mode"))
 
 
 def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEAT, max_steps: int = 0,
@@ -437,10 +438,12 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
     if controlled:
         specs.append(NodeSpec("flight_controller", node_command(
             "insect_sim.nodes.flight_controller_node",
-            {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "design": controller,
+            {**sim, **model, "design": controller,
              **(controller_options or {}),
+             # the dynamics node's wing frames on /tf follow the controls too (controlled below)
              "required_subscribers": [f"{TOPIC_CONTROL}={n}" for n in
-                                      ["wing_kinematics", *recorder, *(["stability_estimator"] if estimator else [])]]},
+                                      ["wing_kinematics", "dynamics", *recorder,
+                                       *(["stability_estimator"] if estimator else [])]]},
             namespace=namespace)))
     specs.append(NodeSpec("wing_kinematics", node_command(
         "insect_sim.nodes.kinematics_node", {**sim, "min_subscribers": 1 + rec, "max_steps": max_steps,
@@ -456,13 +459,13 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
             "insect_sim.nodes.estimator_node",
             {"insect": insect, "steps_per_wingbeat": steps_per_wingbeat, "method": estimator_method, **model,
              # told the control law: the controller's own law parameters
-             **({"controlled": True, "design": controller,
+             **({"controlled": True, "design": controller, "load_mode": load_mode,
                  **{k: v for k, v in (controller_options or {}).items() if k in ESTIMATOR_LAW_PARAMETERS}}
                 if controlled else {})},
             namespace=namespace)))
     specs.append(NodeSpec("visualizer", node_command("insect_sim.nodes.visualizer_node", {"insect": insect},
                                                      namespace=namespace)))
-    dyn = {**sim, **model, "max_steps": max_steps,
+    dyn = {**sim, **model, "max_steps": max_steps, **({"controlled": True} if controlled else {}),
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,

@@ -47,6 +47,7 @@ from insect_aero.insects import load_insect
 from insect_sim.graph.cdr import serialize_canonical
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_CLOSED_LOOP, TOPIC_CONTROL,
                                        TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE)
+from insect_sim.graph.control_parameters import declare_control_law
 from insect_sim.graph.endpoints import LateSubscription
 from insect_sim.graph.process import ParameterError, parameter_value, run_nodes, take_queued, wait_acked
 from insect_sim.graph.sim_setup import declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
@@ -86,48 +87,6 @@ def report_msg(analysis: EigenAnalysis, insect: str, source: int, method: str, s
     msg.header.stamp = stamp
     msg.header.frame_id = "body"
     return msg
-
-
-def declare_control_law(node: Node, insect: str) -> ControlLaw:
-    """The flight controller's law from the same parameters the flight controller takes (names,
-    ranges and defaults of nodes/flight_controller_node.py; the launcher gives both the same
-    values), built by the same :func:`insect_stability.control_law.make_law`."""
-    from insect_stability.analysis import analyse_insect
-    from insect_stability.control_design import DESIGNS
-    from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE,
-                                              MAX_DELAY_WINGBEATS, MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD,
-                                              MIN_DELAY_WINGBEATS, ControlLawError, check_dither, check_input_limit,
-                                              make_law)
-    what = "of the flight controller's law (with controlled)"
-    design = node.declare_parameter("design", "paper", ParameterDescriptor(
-        description=f"design {what}: one of {', '.join(DESIGNS)}", read_only=True)).value
-    delay = node.declare_parameter("delay_wingbeats", 1, ParameterDescriptor(
-        description=f"sensory delay in wingbeats {what}", read_only=True, integer_range=[IntegerRange(
-            from_value=MIN_DELAY_WINGBEATS, to_value=MAX_DELAY_WINGBEATS, step=1)])).value
-    scale = node.declare_parameter("input_weight_scale", DEFAULT_INPUT_WEIGHT_SCALE, ParameterDescriptor(
-        description=f"input weight scale {what}", read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e6, step=0.0)])).value
-    limit_deg = node.declare_parameter("input_limit_deg", math.degrees(DEFAULT_INPUT_LIMIT_RAD), ParameterDescriptor(
-        description=f"input limit (deg) {what}", read_only=True, floating_point_range=[FloatingPointRange(
-            from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
-    dither_deg = node.declare_parameter("dither_deg", 0.0, ParameterDescriptor(
-        description=f"dither (deg) {what}; 0: the open-loop A is not identifiable", read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=math.degrees(MAX_DITHER_RAD),
-                                                 step=0.0)])).value
-    seed = node.declare_parameter("dither_seed", 0, ParameterDescriptor(
-        description=f"dither seed {what}", read_only=True,
-        integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)])).value
-    with parameter_value("design", ControlLawError):
-        if design not in DESIGNS:
-            raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
-    with parameter_value("input_limit_deg", ControlLawError):
-        check_input_limit(math.radians(limit_deg))
-    with parameter_value("dither_deg", ControlLawError):
-        check_dither(math.radians(dither_deg))
-    with parameter_value("insect"):
-        analysis = analyse_insect(insect, with_paper_check=False)
-    with parameter_value("design", ControlLawError):
-        return make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg), seed)
 
 
 #: hang guards of the shutdown (not speeds): taking what is queued, and the reports' delivery
@@ -211,7 +170,8 @@ class EstimatorNode(Node):
         self._spw = spw
         self._closed_loop: OnlineClosedLoop | None = None
         if controlled:
-            self._law = declare_control_law(self, insect_name)
+            self._law, _plant, _built_s = declare_control_law(
+                self, insect_name, spw, inflow_spec, aero, what=" (the flight controller's law, with controlled)")
             self._closed_loop = OnlineClosedLoop(self._law, spw, min_events=min_events, tolerance=tolerance)
             self._law_memory = initial_memory(self._law)
             # the law's output per wingbeat (from the states received) and the controls received

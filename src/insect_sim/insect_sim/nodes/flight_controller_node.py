@@ -2,8 +2,11 @@
 wingbeat on ``/insect/flight_control`` (insect_msgs/FlightControl; docs/control.md §6).
 
 A thin adapter over :mod:`insect_stability.control_law`: the law is the sampled, delayed design
-of ``insect-hover control`` (``design``, ``delay_wingbeats``, ``input_weight_scale``) built from
-the insect's derivatives at start-up, with the input limit ``input_limit_deg``. On the body state
+of ``insect-hover control`` (``design``, ``delay_wingbeats``, ``input_weight_scale``) built at
+start-up on the design plant ``plant`` (``wingbeat``: the linearised once-per-wingbeat map of the
+simulation the graph runs, its ``steps_per_wingbeat``, ``load_mode``, ``inflow`` and ``aero``,
+:mod:`insect_sim.dynamics.wingbeat_plant`; ``cycle_average``: from the insect's derivatives),
+with the input limit ``input_limit_deg``. On the body state
 of the first step of wingbeat j (phase 0) it publishes the control of wingbeat j + D; on the
 first one also the zero controls of wingbeats 0 .. D-1. The kinematics node (parameter
 ``controlled``) waits for the controls it needs, so the lock-step stays deterministic.
@@ -14,20 +17,17 @@ from __future__ import annotations
 import math
 import sys
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from insect_msgs.msg import BodyState, FlightControl
-from insect_stability.analysis import analyse_insect
-from insect_stability.control_design import DESIGNS
-from insect_stability.control_law import (DEFAULT_INPUT_LIMIT_RAD, DEFAULT_INPUT_WEIGHT_SCALE, MAX_DELAY_WINGBEATS,
-                                          MAX_DITHER_RAD, MAX_INPUT_LIMIT_RAD, MIN_DELAY_WINGBEATS, ControlLawError, ControlOutput,
-                                          check_dither, check_input_limit, control_update, initial_memory, make_law, startup_outputs)
+from insect_stability.control_law import (ControlOutput,
+                                          control_update, initial_memory, startup_outputs)
 from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_STROBE
 from insect_sim.graph.convert import stamp_from_seconds
+from insect_sim.graph.control_parameters import declare_control_law
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
-from insect_sim.graph.process import parameter_value, run_nodes
-from insect_sim.graph.sim_setup import declare_insect, declare_steps_per_wingbeat
+from insect_sim.graph.process import run_nodes
+from insect_sim.graph.sim_setup import declare_aero, declare_inflow, declare_insect, declare_steps_per_wingbeat
 
 
 class FlightControllerNode(Node):
@@ -35,44 +35,12 @@ class FlightControllerNode(Node):
         super().__init__("flight_controller", **kwargs)
         insect = declare_insect(self)
         self._spw = declare_steps_per_wingbeat(self)
-        design = self.declare_parameter("design", "paper", ParameterDescriptor(
-            description=f"the sampled design: one of {', '.join(DESIGNS)} (paper: dphibar and dPhi; "
-                        "lqr: all four inputs)", read_only=True)).value
-        delay = self.declare_parameter("delay_wingbeats", 1, ParameterDescriptor(
-            description="sensory delay (wingbeats): the control of wingbeat j + D from the state at the "
-                        "start of wingbeat j", read_only=True,
-            integer_range=[IntegerRange(from_value=MIN_DELAY_WINGBEATS, to_value=MAX_DELAY_WINGBEATS,
-                                        step=1)])).value
-        scale = self.declare_parameter("input_weight_scale", DEFAULT_INPUT_WEIGHT_SCALE, ParameterDescriptor(
-            description="factor on the input weight R of the discrete LQR (Bryson weights; docs/control.md)",
-            read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e6, step=0.0)])).value
-        limit_deg = self.declare_parameter("input_limit_deg", math.degrees(DEFAULT_INPUT_LIMIT_RAD),
-                                           ParameterDescriptor(
-            description="each input is clipped to |u| <= this (deg); saturation is counted in the message",
-            read_only=True, floating_point_range=[FloatingPointRange(
-                from_value=0.0, to_value=math.degrees(MAX_INPUT_LIMIT_RAD), step=0.0)])).value
-        dither_deg = self.declare_parameter("dither_deg", 0.0, ParameterDescriptor(
-            description="known excitation +-dither_deg added to each driven input every wingbeat (signs from "
-                        "PCG64 seeded with (dither_seed, wingbeat)); for identifying the open-loop A; 0: none",
-            read_only=True, floating_point_range=[FloatingPointRange(
-                from_value=0.0, to_value=math.degrees(MAX_DITHER_RAD), step=0.0)])).value
-        dither_seed = self.declare_parameter("dither_seed", 0, ParameterDescriptor(
-            description="seed of the dither's signs", read_only=True,
-            integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)])).value
+        inflow = declare_inflow(self)
+        aero = declare_aero(self)
         self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
-        with parameter_value("design", ControlLawError):
-            if design not in DESIGNS:
-                raise ControlLawError(f"{design!r} is not one of {', '.join(DESIGNS)}")
-        with parameter_value("input_limit_deg", ControlLawError):
-            check_input_limit(math.radians(limit_deg))
-        with parameter_value("dither_deg", ControlLawError):
-            check_dither(math.radians(dither_deg))
-        with parameter_value("insect"):
-            analysis = analyse_insect(insect, with_paper_check=False)
-        with parameter_value("design", ControlLawError):
-            self._law = make_law(analysis, design, delay, scale, math.radians(limit_deg), math.radians(dither_deg),
-                                 dither_seed)
+        self._law, plant, built_s = declare_control_law(self, insect, self._spw, inflow, aero)
+        design, delay = self._law.design, self._law.delay_wingbeats
+        limit_deg, dither_deg = math.degrees(self._law.limit_rad), math.degrees(self._law.dither_rad)
         self._memory = initial_memory(self._law)
         self._pub = self.create_publisher(FlightControl, TOPIC_CONTROL, LOCKSTEP_QOS)
         # the stroboscopic states only (phase 0, once per wingbeat): the law needs no other, and a
@@ -80,8 +48,9 @@ class FlightControllerNode(Node):
         self._sub_state = LateSubscription(self, BodyState, TOPIC_STROBE, self._on_state, LOCKSTEP_QOS)
         self._started = False
         z = ", ".join(f"{v:.4g}" for v in self._law.eigenvalues_uc)
-        self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, delay {delay} "
-                               f"wingbeat(s), limit {limit_deg:g} deg, dither {dither_deg:g} deg; designed closed loop (U/c): {z}")
+        self.get_logger().info(f"{insect}: {design} design on {', '.join(self._law.inputs)}, {plant} plant, "
+                               f"delay {delay} wingbeat(s), limit {limit_deg:g} deg, dither {dither_deg:g} deg; "
+                               f"designed closed loop (U/c): {z}; built in {built_s:.1f} s")
 
     def _publish(self, out: ControlOutput, stamp_s: float) -> None:
         c = out.control
