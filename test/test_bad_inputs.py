@@ -173,6 +173,7 @@ def sample_bag_without(path: Path, type_name: str) -> Path:
 
 BAGS: dict[str, Callable[[Path], Path]] = {
     'no_state.mcap': lambda p: sample_bag_without(p, 'insect_msgs/msg/BodyState'),
+    'no_markers.mcap': lambda p: sample_bag_without(p, 'visualization_msgs/msg/MarkerArray'),
     'renamed.mcap': lambda p: _write_bag(p, definition=renamed_field_definition()),
     'broken_schema.mcap': lambda p: _write_bag(p, definition=broken_schema_definition()),
     'truncated_cdr.mcap': lambda p: _write_bag(
@@ -560,9 +561,9 @@ add('render-no-state-topic', (*RENDER, '{tmp}/no_state.mcap', *GIF),
     files=('no_state.mcap',), not_written=('h.gif',))
 add('render-unknown-state-topic', (*RENDER, str(SAMPLE_BAG), *GIF, '--state-topic', '/nope'),
     r"no topic '/nope' in the bag", not_written=('h.gif',))
-add('render-no-markers', (*RENDER, str(SAMPLE_BAG), *GIF),
-    r'hoverfly_seg10\.mcap: no visualization_msgs/msg/MarkerArray \(the body and wing markers of the '
-    r'visualizer node\) topic in the bag', not_written=('h.gif',))
+add('render-no-markers', (*RENDER, '{tmp}/no_markers.mcap', *GIF),
+    r'no_markers\.mcap: no visualization_msgs/msg/MarkerArray \(the body and wing markers of the '
+    r'visualizer node\) topic in the bag', files=('no_markers.mcap',), not_written=('h.gif',))
 add('render-wingbeats-0', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', '0'), r'--wingbeats: .*positive')
 add('render-wingbeats-nan', (*RENDER, str(SAMPLE_BAG), *GIF, '--wingbeats', 'nan'), r'--wingbeats: .*finite')
 add('render-start-negative', (*RENDER, str(SAMPLE_BAG), *GIF, '--start-wingbeat', '-1'),
