@@ -7,8 +7,8 @@ launcher's graph with ``controller="paper"`` and the estimator on, recorded.
   states and controls up to its wingbeat (same run: the same function on the same floats, so
   equal to rounding; 1e-9 relative leaves room only for a different BLAS summation order), one
   per wingbeat from the first that can be fitted, every control checked against the law;
-- the final closed-loop eigenvalues are near the design's (docs/control.md §7: 0.1-6.9 % for the
-  hoverfly at 2000 wingbeats);
+- the final closed-loop eigenvalues are near the design's (docs/control.md §7, hoverfly at 2000
+  wingbeats: within 0.07 % on the wingbeat plant, the default; 6.9 % on the cycle average);
 - with the controller the open-loop ``stability/identified`` is not published (it would be
   neither A nor the closed loop), and without a dither the report says the open-loop A is not
   identified.
@@ -50,10 +50,13 @@ def _run(env, bag, **kwargs):
     return result, lines
 
 
-def _law():
+def _law(system):
+    """The controller's law as the nodes build it (graph/control_parameters: the default plant)."""
     from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import make_law
-    return make_law(analyse_insect("hoverfly", with_paper_check=False), "paper")
+    from insect_stability.control_law import DEFAULT_PLANT, make_law
+    from insect_sim.dynamics.wingbeat_plant import simulation_plant
+    return make_law(analyse_insect("hoverfly", with_paper_check=False), "paper",
+                    plant=simulation_plant(DEFAULT_PLANT, system, "midpoint"))
 
 
 def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_path):
@@ -75,8 +78,8 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
     assert _messages(bag, qualified(TOPIC_IDENTIFIED)) == []
 
     # the lock-step is the in-process closed loop's (the estimator reads, never writes, it)
-    law = _law()
     system = build_setup("hoverfly", SPW, "midpoint").system
+    law = _law(system)
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
     due = {e["at_step"]: [parse_request(list(e["values"]), list(e["values"].values()), DisturbanceLimits(), system,
                                         e["at_step"] * system.dt_s)] for e in SCRIPT}
@@ -107,7 +110,8 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
         assert r.n_events == sum(1 for j in starts if j - 1 < w)
     final = reports[-1]
     assert final.converged, [(r.wingbeat_index, r.relative_difference) for r in reports[-6:]]
-    # near the design: docs/control.md §7 measured 0.1, 6.9, 6.4 % (2000 wingbeats); bound 10 %
+    # near the design: docs/control.md §7, 2000 wingbeats: 0.07 % on the wingbeat plant (6.9 % on the
+    # cycle average); this run is 130 wingbeats with fewer disturbances: bound 10 %
     assert max(final.relative_difference) < 0.10, list(final.relative_difference)
     design = np.array(final.design_real_uc) + 1j * np.array(final.design_imag_uc)
     np.testing.assert_array_equal(design, offline.design_eigenvalues_uc)

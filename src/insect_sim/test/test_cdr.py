@@ -138,7 +138,9 @@ def test_flat_layout_refuses_what_it_cannot_lay_out():
         FlatLayout(StabilityReport)          # sequences
     layout = FlatLayout(BodyState)
     data = serialize_message(BodyState(status="nonlinear"))
+    with pytest.raises(CdrLayoutError, match="run past"):
+        layout.decode(data[:-4])            # the last field, a number
     with pytest.raises(CdrLayoutError, match="runs past"):
-        layout.decode(data[:-4])
+        layout.decode(data[:-12])           # into the status string
     with pytest.raises(CdrLayoutError, match="little-endian"):
         layout.decode(b"\x00\x00\x00\x00" + data[4:])

@@ -160,6 +160,17 @@ def test_hoverfly_hovers_2000_wingbeats_and_the_closed_loop_is_identified(analys
     assert np.all(ident.closed_eigenvalues_uc.real < 0)
 
 
+def _identified_closed_loop(system, orbit, law, wingbeats):
+    """The closed loop identified from a run of ``law`` with a disturbance every 50 wingbeats
+    (transitions across a disturbance left out), as docs/control.md §7 measures it."""
+    due = _every_50(system, wingbeats)
+    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
+    assert run.diverged_at_step is None
+    starts = sorted(k // SPW for k in due)
+    return identify_closed_loop(run.stroboscopic(SPW), run.controls()[:wingbeats + 1], law,
+                                skip=[j - 1 for j in starts])
+
+
 @pytest.mark.parametrize("insect", ["dronefly", "bumblebee"])
 def test_identified_closed_loop_is_the_design_on_the_wingbeat_plant(insect):
     """Issue 12's floor (5 %) for the dronefly and bumblebee, 400 wingbeats as docs/control.md
@@ -168,12 +179,7 @@ def test_identified_closed_loop_is_the_design_on_the_wingbeat_plant(insect):
     system, orbit = _sim(insect)
     law = make_law(analyse_insect(insect, with_paper_check=False), "paper",
                    plant=wingbeat_plant(system, orbit, "midpoint"))
-    due = _every_50(system, wingbeats)
-    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
-    assert run.diverged_at_step is None
-    starts = sorted(k // SPW for k in due)
-    ident = identify_closed_loop(run.stroboscopic(SPW), run.controls()[:wingbeats + 1], law,
-                                 skip=[j - 1 for j in starts])
+    ident = _identified_closed_loop(system, orbit, law, wingbeats)
     # measured: dronefly 0.23, 0.03, 0.16 %; bumblebee 0.35, 1.04, 0.62 % (lqr: up to 2.9 %)
     assert np.all(ident.relative_difference < 0.025), ident.relative_difference
 
@@ -189,12 +195,7 @@ def test_with_a_dither_the_open_loop_a_is_identified_from_the_closed_loop_run(an
     assert not np.array_equal(dither(law, 12), dither(law, 13)) or not np.array_equal(dither(law, 13), dither(law, 14))
     wingbeats = 400
     system, orbit = _sim("hoverfly")
-    due = _every_50(system, wingbeats)
-    run = run_closed_loop(system, orbit, law, wingbeats * SPW, "midpoint", due)
-    assert run.diverged_at_step is None
-    starts = sorted(k // SPW for k in due)
-    ident = identify_closed_loop(run.stroboscopic(SPW), run.controls()[:wingbeats + 1], law,
-                                 skip=[j - 1 for j in starts])
+    ident = _identified_closed_loop(system, orbit, law, wingbeats)
     floquet = np.log(orbit.floquet_multipliers.astype(complex)) / law.period_nd
     _, rel = match_eigenvalues(floquet, ident.open_eigenvalues_uc)
     # measured: 0.4 %, 3 %, 0.8 % (the pair); the phase-0 fit with u_{k+1} absorbed puts the

@@ -214,6 +214,8 @@ class FlatLayout:
         for index, (kind, _types) in enumerate(self._segments):
             if kind == "run":
                 st = self._run_struct(index, pos % 8)
+                if 4 + pos + st.size > len(data):
+                    raise CdrLayoutError(f"{st.size} bytes of numbers at byte {4 + pos} run past the data")
                 out.extend(st.unpack_from(data, 4 + pos))
                 pos += st.size
             else:
