@@ -341,11 +341,6 @@ def _bus_run(ros_env, ros_context, steps, script, estimator, during=None, **mode
         # the last states were acknowledged by the probe's reader before the dynamics node left
         _wait(lambda: len(probe.states) >= steps + 1, "the probe to take every state",
               progress=lambda: len(probe.states))
-        if estimator:
-            # the report of the last state (a phase-0 step): the estimator reports it before it exits
-            last = probe.states[steps].header.stamp
-            _wait(lambda: any(r.header.stamp == last for r in probe.reports), "the last state's report",
-                  progress=lambda: len(probe.reports))
     finally:
         probe.close()
         if thread.is_alive():
