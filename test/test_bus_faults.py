@@ -73,9 +73,14 @@ def _bag_steps(path, topic=qualified(TOPIC_STATE)):
     return [m.ros_msg.step_index for m in read_ros2_messages(str(path), topics=[topic])]
 
 
-def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_accepted(child_process, wait_until):
+def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_accepted(child_process, ros_env):
     at_step, steps = 200 * SPW, 202 * SPW
-    launch = child_process(*LAUNCH, "--no-disturbances", "--no-estimator", "--wingbeats", str(steps // SPW))
+    # the dynamics node steps only once the events reader and both clients read the body state
+    # (a graph that did not wait for them could finish before a client saw its first state)
+    specs = hover_graph("hoverfly", SPW, steps, [], estimator=False, extra_state_subscribers=3,
+                        step_timeout_s=HANG_GUARD_S)
+    lines = []
+    launcher, thread, box = _run(specs, ros_env, lines)
     events = child_process(BURST, "events", "--until-step", str(steps))
     events.wait_for_line("ready", HANG_GUARD_S)
     # each client: 200 calls of du_nd = 2e-4 for the same step: the limit 0.05 holds for the sum,
@@ -88,7 +93,8 @@ def test_a_burst_from_two_clients_gets_every_response_and_applies_exactly_the_ac
     for c in clients:
         results.append(json.loads(c.wait_for_line(r'^\{"calls"', HANG_GUARD_S).string))
     events.wait_for_line(r'^\{"step"', HANG_GUARD_S)
-    assert launch.wait(HANG_GUARD_S) in (0, 5), launch.output()
+    thread.join(HANG_GUARD_S)
+    assert not thread.is_alive() and box["result"].exit_code in (0, 5), "\n".join(lines[-20:])
     applied = [json.loads(line) for line in events.output().splitlines() if line.startswith('{"event_id"')]
     accepted = [i for r in results for i in r["accepted_ids"]]
     assert [r["responses"] for r in results] == [200, 200]
