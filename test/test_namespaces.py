@@ -55,7 +55,7 @@ def test_two_graphs_on_one_domain_do_not_mix(ros_env, tmp_path, child_process):
     for ns, insect in GRAPHS.items():
         specs = _graph(insect, ns, str(tmp_path / f"{ns[1:]}.mcap"), script)
         launcher = Launcher(specs, env=ros_env, echo=logs[ns].append, stop_timeout_s=HANG_GUARD_S,
-                            stall_timeout_s=HANG_GUARD_S, clock=clock_topic(ns))
+                            stall_timeout_s=HANG_GUARD_S, namespace=ns)
         box = runs.setdefault(ns, {})
         # the launcher forks from the thread that supervises (PR_SET_PDEATHSIG follows it)
         threads.append(threading.Thread(target=lambda la=launcher, b=box: b.setdefault("result", la.run()),

@@ -7,7 +7,7 @@ identifies A and publishes the eigenmodes. The run ends when the dynamics node h
 others are stopped. ``--single-process`` runs all nodes in this process on one executor.
 ``--controller paper|lqr`` adds the flight controller (docs/control.md §6; default off: the
 open-loop graph, unchanged).
-Exit codes: 0 run complete; 1 a node died; 3 the run stalled (no step for ``--stall-timeout``
+Exit codes: 0 run complete; 1 a node died; 3 the run stalled (no wingbeat for ``--stall-timeout``
 seconds); 5 the run diverged; 130/143 stopped by SIGINT/SIGTERM.
 """
 
@@ -23,7 +23,7 @@ from insect_stability.control_design import DESIGNS
 
 from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
                                       finite_float, int_range, namespace, positive_float)
-from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
+from insect_sim.graph.contract import DEFAULT_NAMESPACE, namespace_ros_args
 from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
 from insect_stability.control_law import DEFAULT_PLANT, PLANTS
 
@@ -73,7 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the controller's known excitation for identifying the open-loop A, [0, 2] deg "
                              "(default 0)")
     parser.add_argument("--stall-timeout", type=positive_float, default=30.0, metavar="SECONDS",
-                        help="report a run in which no step comes for this long and stop it (exit 3; "
+                        help="report a run in which no wingbeat comes for this long and stop it (exit 3; "
                              "default %(default)s)")
 
 
@@ -156,13 +156,13 @@ def _checked_degrees(option: str, value_deg: float, check) -> float:
     return value_deg
 
 
-def graph_specs(args, options: dict, script=(), max_steps: int = 0, clock_monitor: str | None = None):
+def graph_specs(args, options: dict, script=(), max_steps: int = 0, progress_monitor: str | None = None):
     """The node specs of the graph these options start (graph/launcher.hover_graph; ``options``
     from :func:`check_options`; max_steps 0: until stopped). hover.launch.py starts this graph
     too (cli/launch_file.py)."""
     return hover_graph(args.insect, args.steps_per_wingbeat, max_steps, list(script), record=args.record,
                        overwrite=args.overwrite, estimator=not args.no_estimator,
-                       clock_monitor=clock_monitor, namespace=args.namespace, inflow=args.inflow,
+                       progress_monitor=progress_monitor, namespace=args.namespace, inflow=args.inflow,
                        aero=args.aero, controller=args.controller, controller_options=options)
 
 
@@ -174,21 +174,25 @@ def plan(args):
     return script, wingbeats * spw
 
 
-#: the progress monitor's node: the dynamics node waits for its /clock subscription before step 0,
+#: the progress monitor's node: the dynamics node waits for its stroboscopic-state subscription before step 0,
 #: so the progress shown does not depend on how fast discovery is against the run
 MONITOR_NODE_NAME = "launcher_monitor"
 
 
 class Progress:
-    """Follows /clock and the identified eigenmodes from this process (a small monitor node)."""
+    """Follows the stroboscopic state (once a wingbeat: a reader of every ``/clock`` would wake
+    this process every step) and the identified eigenmodes from this process (a small monitor
+    node)."""
 
-    def __init__(self, steps_per_wingbeat: int, period_s: float, total_wingbeats: float, echo,
+    def __init__(self, steps_per_wingbeat: int, total_wingbeats: float, echo,
                  graph_namespace: str = DEFAULT_NAMESPACE):
         self.graph_namespace = graph_namespace
-        self.spw, self.period_s, self.total, self.echo = steps_per_wingbeat, period_s, total_wingbeats, echo
+        self.spw, self.total, self.echo = steps_per_wingbeat, total_wingbeats, echo
         self.latest = None
         self.latest_closed = None
-        self.sim_time_s = 0.0
+        #: the step index of the last stroboscopic state (a wingbeat's first step)
+        self.step = 0
+        self._step_at = None
         self._thread = None
         self._stop = threading.Event()
         self._last_print = 0.0
@@ -199,13 +203,16 @@ class Progress:
 
     def _make_node(self, context):
         import rclpy
-        from rosgraph_msgs.msg import Clock
 
-        from insect_msgs.msg import ClosedLoopReport, StabilityReport
-        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOCK, TOPIC_CLOSED_LOOP, TOPIC_IDENTIFIED
+        from insect_msgs.msg import BodyState, ClosedLoopReport, StabilityReport
+        from insect_sim.graph.cdr import FlatLayout
+        from insect_sim.graph.contract import LOCKSTEP_QOS, TOPIC_CLOSED_LOOP, TOPIC_IDENTIFIED, TOPIC_STROBE
+        layout = FlatLayout(BodyState)
+        index = layout.index("step_index")
+        self._step_at = lambda data: layout.decode(data)[index]
         node = rclpy.create_node(MONITOR_NODE_NAME, context=context, namespace=self.graph_namespace,
                                  cli_args=["--ros-args", *namespace_ros_args(self.graph_namespace)])
-        node.create_subscription(Clock, TOPIC_CLOCK, self._on_clock, LOCKSTEP_QOS)
+        node.create_subscription(BodyState, TOPIC_STROBE, self._on_state, LOCKSTEP_QOS, raw=True)
         node.create_subscription(StabilityReport, TOPIC_IDENTIFIED, self._on_report, LOCKSTEP_QOS)
         node.create_subscription(ClosedLoopReport, TOPIC_CLOSED_LOOP, self._on_closed_loop, LOCKSTEP_QOS)
         return node
@@ -216,12 +223,12 @@ class Progress:
             while not self._stop.is_set():
                 session.executor.spin_once(timeout_sec=0.1)
 
-    def _on_clock(self, msg) -> None:
-        self.sim_time_s = msg.clock.sec + msg.clock.nanosec * 1e-9
+    def _on_state(self, data: bytes) -> None:
+        self.step = self._step_at(data)
         now = time.monotonic()
         if now - self._last_print > 2.0:
             self._last_print = now
-            wb = self.sim_time_s / self.period_s
+            wb = self.step / self.spw
             ident = ""
             if self.latest is not None:
                 lam = ", ".join(f"{m.real_uc:+.4f}{m.imag_uc:+.4f}i" for m in self.latest.modes)
@@ -320,18 +327,15 @@ def run(args: argparse.Namespace) -> int:
     script, max_steps = plan(args)
     if args.single_process:
         return run_single_process(args, script, max_steps, options)
-    from insect_aero.insects import load_insect
-    insect = load_insect(args.insect)
     echo = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    specs = graph_specs(args, options, script, max_steps, clock_monitor=MONITOR_NODE_NAME)
-    progress = Progress(args.steps_per_wingbeat, 1.0 / insect.wingbeat_frequency_hz,
-                        max_steps / args.steps_per_wingbeat,
+    specs = graph_specs(args, options, script, max_steps, progress_monitor=MONITOR_NODE_NAME)
+    progress = Progress(args.steps_per_wingbeat, max_steps / args.steps_per_wingbeat,
                         lambda line: print(line, file=sys.stderr, flush=True), args.namespace)
     progress.start()
     started = time.monotonic()
     try:
         result = Launcher(specs, echo=echo, stall_timeout_s=args.stall_timeout,
-                          clock=clock_topic(args.namespace)).run(timeout_s=args.timeout)
+                          namespace=args.namespace).run(timeout_s=args.timeout)
     finally:
         progress.stop()
     elapsed = time.monotonic() - started

@@ -9,9 +9,9 @@ the simulated time and exits after ``max_steps``). Faults leave nothing behind a
 - every child gets ``PR_SET_PDEATHSIG`` = SIGTERM (set by a ``python -c`` prelude that then
   execs the node): if the launcher dies (even by SIGKILL) the kernel stops its nodes, and the
   recorder finalises its file on that SIGTERM;
-- the heartbeat (:class:`StepHeartbeat`, a best-effort ``/clock`` reader that never slows the
-  lock-step) reports a run in which no step came for ``stall_timeout_s`` (e.g. the dynamics
-  node SIGSTOPped), names the process and its state, and stops the graph (exit 3); the dynamics
+- the heartbeat (:class:`StepHeartbeat`, a best-effort reader of the stroboscopic state, once a
+  wingbeat, that never slows the lock-step) reports a run in which no wingbeat came for
+  ``stall_timeout_s`` (e.g. the dynamics node SIGSTOPped), names the process and its state, and stops the graph (exit 3); the dynamics
   node's wait for acknowledgement after its last step is not a stall (it logs its bound);
 - a diverged run (the dynamics node's exit code 5) ends the launch with exit code 5.
 """
@@ -29,8 +29,8 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
-from insect_sim.graph.contract import (CONTROL_LAW_PARAMETERS, DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT, TOPIC_CLOCK,
-                                       final_wait_bound_s, namespace_ros_args)
+from insect_sim.graph.contract import (CONTROL_LAW_PARAMETERS, DEFAULT_NAMESPACE, DEFAULT_STEPS_PER_WINGBEAT,
+                                       TOPIC_STROBE, final_wait_bound_s, namespace_ros_args, qualified)
 from insect_stability.online_estimator import DEFAULT_METHOD
 
 EXIT_NODE_DIED = 1
@@ -112,14 +112,19 @@ def process_state(pid: int) -> str:
 
 
 class StepHeartbeat:
-    """Monotonic time of the last ``/clock`` message, from a best-effort keep-last-1 reader in a
-    thread of its own (a best-effort reader does not hold back the reliable lock-step writer)."""
+    """Monotonic time and step index of the last stroboscopic state (the body state of every
+    wingbeat's first step), from a best-effort keep-last-1 reader in a thread of its own (a
+    best-effort reader does not hold back the reliable lock-step writer). Once a wingbeat, not
+    every step: a reader of every ``/clock`` woke this process every step, on the cores the
+    lock-step pair needs (docs/node_graph.md, "Performance")."""
 
-    def __init__(self, env: dict, topic: str = TOPIC_CLOCK):
+    def __init__(self, env: dict, namespace: str = DEFAULT_NAMESPACE):
         self.env = env
-        self.topic = topic
+        self.topic = qualified(TOPIC_STROBE, namespace)
         self.last_step_monotonic: float | None = None
-        self.steps = 0
+        #: the step index of the last state seen (None before the first)
+        self.last_step: int | None = None
+        self._step_at = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
 
@@ -127,23 +132,28 @@ class StepHeartbeat:
         self._thread.start()
         return self
 
-    def _on_clock(self, _msg) -> None:
+    def _on_state(self, data: bytes) -> None:
         self.last_step_monotonic = time.monotonic()
-        self.steps += 1
+        self.last_step = self._step_at(data)
 
     def _spin(self) -> None:
         import rclpy
         from rclpy.experimental import EventsExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.signals import SignalHandlerOptions
-        from rosgraph_msgs.msg import Clock
+
+        from insect_msgs.msg import BodyState
+        from insect_sim.graph.cdr import FlatLayout
+        layout = FlatLayout(BodyState)
+        index = layout.index("step_index")
+        self._step_at = lambda data: layout.decode(data)[index]
         context = rclpy.Context()
         domain = int(self.env.get("ROS_DOMAIN_ID", os.environ.get("ROS_DOMAIN_ID", "0")) or 0)
         rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
         try:
             node = rclpy.create_node("launcher_heartbeat", context=context)
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-            node.create_subscription(Clock, self.topic, self._on_clock, qos)
+            node.create_subscription(BodyState, self.topic, self._on_state, qos, raw=True)
             executor = EventsExecutor(context=context)
             executor.add_node(node)
             while not self._stop.is_set():
@@ -188,16 +198,16 @@ class Launcher:
 
     def __init__(self, specs: list[NodeSpec], env: dict | None = None, echo=None,
                  stop_timeout_s: float = 10.0, stall_timeout_s: float | None = 30.0,
-                 startup_stall_s: float = 180.0, clock: str = TOPIC_CLOCK):
-        """``stall_timeout_s``: no /clock for this long (after the first; ``startup_stall_s``
-        before it) from a running node that ends the run is reported and stops the graph
-        (None: no heartbeat; ``clock``: the graph's clock topic). It is longer than the dynamics node's own step timeout, so a
+                 startup_stall_s: float = 180.0, namespace: str = DEFAULT_NAMESPACE):
+        """``stall_timeout_s``: no stroboscopic state (one a wingbeat) for this long (after the
+        first; ``startup_stall_s`` before it) from a running node that ends the run is reported
+        and stops the graph (None: no heartbeat; ``namespace``: the graph's). It is longer than the dynamics node's own step timeout, so a
         stalled aero or kinematics node is reported by the dynamics node first. After its last
         step the dynamics node logs its final wait for acknowledgement and its bound
         (graph/contract.final_wait_line): no stall is reported in that wait, only a node still
         there ``stall_timeout_s`` after the bound."""
         self.stall_timeout_s = stall_timeout_s
-        self.clock = clock
+        self.namespace = namespace
         self.startup_stall_s = startup_stall_s
         self.heartbeat: StepHeartbeat | None = None
         self.specs = list(specs)
@@ -279,7 +289,7 @@ class Launcher:
             self.start()
             # after the children: no middleware threads in this process while they fork
             if self.stall_timeout_s is not None and any(s.ends_run for s in self.specs):
-                self.heartbeat = StepHeartbeat(self.env, self.clock).start()
+                self.heartbeat = StepHeartbeat(self.env, self.namespace).start()
             message = ""
             code = 0
             while True:
@@ -357,7 +367,8 @@ class Launcher:
                         else (now - beat.last_step_monotonic, self.stall_timeout_s))
         if since <= limit:
             return None
-        first = "no first step" if beat.last_step_monotonic is None else f"no step (after {beat.steps} seen)"
+        first = ("no first step" if beat.last_step_monotonic is None
+                 else f"no step (the last wingbeat seen began at step {beat.last_step})")
         return (f"{first} for {since:.0f} s from {owner.spec.name} (pid {pid}, state {process_state(pid)}): "
                 "the run is stalled; stopping the graph")
 
@@ -380,9 +391,9 @@ def identification_script(steps_per_wingbeat: int, wingbeats_per_segment: int, a
     return script
 
 
-def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | None = None) -> list[str]:
+def _required_subscribers(estimator: bool, record: bool, progress_monitor: str | None = None) -> list[str]:
     """The dynamics node's TOPIC=NODE list: the graph's own readers of each of its topics
-    (``clock_monitor``: a progress monitor on /clock that must see the run from step 0)."""
+    (``progress_monitor``: a reader of the stroboscopic state that must see the run from step 0)."""
     from insect_sim.graph.contract import (TOPIC_CLOCK, TOPIC_EVENTS, TOPIC_MARKERS, TOPIC_ODOM, TOPIC_STATE,
                                            TOPIC_STROBE, TOPIC_TF)
     readers = {TOPIC_STATE: ["aero"], TOPIC_STROBE: ["wing_kinematics"], TOPIC_CLOCK: [], TOPIC_EVENTS: [],
@@ -393,8 +404,8 @@ def _required_subscribers(estimator: bool, record: bool, clock_monitor: str | No
     if record:
         for names in readers.values():
             names.append(RECORDER_NODE_NAME)
-    if clock_monitor:
-        readers[TOPIC_CLOCK].append(clock_monitor)
+    if progress_monitor:
+        readers[TOPIC_STROBE].append(progress_monitor)
     if record:      # the visualizer's latched markers: in the bag before the run can end
         readers[TOPIC_MARKERS] = [RECORDER_NODE_NAME]
     return [f"{topic}={name}" for topic, names in readers.items() for name in names]
@@ -409,7 +420,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
                 script=None, record: str | None = None, overwrite: bool = False, estimator: bool = True,
                 load_mode: str = DEFAULT_LOAD_STRATEGY, estimator_method: str = DEFAULT_METHOD,
                 step_timeout_s: float | None = None, extra_state_subscribers: int = 0,
-                reset_on_divergence: bool = False, clock_monitor: str | None = None,
+                reset_on_divergence: bool = False, progress_monitor: str | None = None,
                 namespace: str = DEFAULT_NAMESPACE, inflow: str = "none",
                 aero: str = "blade_element", controller: str = "off",
                 controller_options: dict | None = None) -> list[NodeSpec]:
@@ -469,7 +480,7 @@ def hover_graph(insect: str, steps_per_wingbeat: int = DEFAULT_STEPS_PER_WINGBEA
            "min_state_subscribers": 1 + int(estimator) + rec + extra_state_subscribers,
            "min_clock_subscribers": rec, "min_other_subscribers": int(estimator) + rec,
            "min_recorders": rec,
-           "required_subscribers": _required_subscribers(estimator, bool(record), clock_monitor)
+           "required_subscribers": _required_subscribers(estimator, bool(record), progress_monitor)
            + ([f"{TOPIC_STROBE}=flight_controller"] if controlled else []),
            # the publishers of the graph, the visualizer's (latched, once) among them
            "required_publishers": [f"{TOPIC_WRENCH}=aero", f"{TOPIC_KINEMATICS}=wing_kinematics",
