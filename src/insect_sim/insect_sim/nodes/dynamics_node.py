@@ -361,10 +361,15 @@ class DynamicsNode(Node):
             sc.velocity_nd(u), sc.velocity_nd(w), sc.rate_nd(q), sc.length_nd(x), sc.length_nd(z),
             sc.time_nd(t), *dev.tolist(), self._status, self._events_applied])
         self._pub_state.publish(state)
-        self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
+        # /clock, /odom and /tf only while a subscriber is matched (no node of the graph reads
+        # them; a recorder or a user's node does, as on any volatile topic from when it has
+        # matched): a write nobody takes cost this process CPU every step
+        if self._pub_clock.get_subscription_count():
+            self._pub_clock.publish(self._clock_layout.encode([sec, nanosec]))
         if k % spw == 0:
             self._pub_strobe.publish(state)
-        if self._std_every and k % self._std_every == 0:
+        if self._std_every and k % self._std_every == 0 and (self._pub_odom.get_subscription_count()
+                                                             or self._pub_tf.get_subscription_count()):
             self._standard_queue.append((k, stamp_from_seconds(t), self._y.copy()))
             self._publish_standard_due()
 
