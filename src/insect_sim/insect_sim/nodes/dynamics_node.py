@@ -1,6 +1,7 @@
 """Dynamics node: owns simulated time, integrates the body + wing dynamics in lock-step.
 
-Per step k: publish ``/clock`` (t_k) and the body state of step k; wait for the aero node's loads
+Per step k: publish the body state of step k and ``/clock`` (t_k; only while a subscriber is
+matched, as ``/odom`` and ``/tf``: no node of the graph reads them); wait for the aero node's loads
 of step k; ``advance`` (the same function as the in-process coupled scheme,
 :func:`insect_sim.dynamics.stepper.advance`) to step k+1; apply the disturbances due at k+1; repeat.
 It starts only when the graph is matched (every expected subscriber of its topics, and the
@@ -19,8 +20,8 @@ pending schedule or rejected: the limits hold for the sum pending at a step), an
 DisturbanceEvent is published when it takes effect.
 Standard views, in ROS conventions (REP 103; docs/interfaces.md): nav_msgs/Odometry and the
 frame tree on /tf (tf2_msgs/TFMessage: odom -> base_link and <side>_wing_root -> <side>_wing in
-one message), every ``standard_topics_every_n_steps`` steps, published after the step's /clock
-(while the aero node computes); the hinges base_link -> <side>_wing_root once on /tf_static
+one message), every ``standard_topics_every_n_steps`` steps while either has a subscriber,
+published after the step's /clock (while the aero node computes); the hinges base_link -> <side>_wing_root once on /tf_static
 (transient local). With ``controlled`` the wing frames follow the flight controller's inputs as
 the kinematics node applies them (``insect_sim.graph.frames.ControlledWingFlap``, the controls
 from ``flight_control``): a step's standard views wait until the controls its angles depend on
