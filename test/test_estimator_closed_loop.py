@@ -50,13 +50,10 @@ def _run(env, bag, **kwargs):
     return result, lines
 
 
-def _law(system):
-    """The controller's law as the nodes build it (graph/control_parameters: the default plant)."""
-    from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import DEFAULT_PLANT, make_law
-    from insect_sim.dynamics.wingbeat_plant import simulation_plant
-    return make_law(analyse_insect("hoverfly", with_paper_check=False), "paper",
-                    plant=simulation_plant(DEFAULT_PLANT, system, "midpoint"))
+def _law():
+    """The controller's law, by the nodes' function (graph/control_parameters: the default plant)."""
+    from insect_sim.graph.control_parameters import ControlLawValues, build_control_law
+    return build_control_law(ControlLawValues("hoverfly", SPW, load_mode="midpoint")).law
 
 
 def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_path):
@@ -79,7 +76,7 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
 
     # the lock-step is the in-process closed loop's (the estimator reads, never writes, it)
     system = build_setup("hoverfly", SPW, "midpoint").system
-    law = _law(system)
+    law = _law()
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
     due = {e["at_step"]: [parse_request(list(e["values"]), list(e["values"].values()), DisturbanceLimits(), system,
                                         e["at_step"] * system.dt_s)] for e in SCRIPT}

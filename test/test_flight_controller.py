@@ -50,20 +50,17 @@ def _payloads(path, topic):
 
 def _in_process(inflow="none", aero="blade_element"):
     """The graph's run in-process; the law on the node's default plant (the wingbeat plant of
-    this load model, control_law.DEFAULT_PLANT), built as the node builds it."""
-    from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import DEFAULT_PLANT, make_law
+    this load model, control_law.DEFAULT_PLANT), built by the node's function."""
     from insect_sim.dynamics.closed_loop import run_closed_loop
     from insect_sim.dynamics.disturbance_requests import DisturbanceLimits, parse_request
     from insect_sim.dynamics.orbit import find_periodic_orbit
-    from insect_sim.dynamics.wingbeat_plant import simulation_plant
+    from insect_sim.graph.control_parameters import ControlLawValues, build_control_law
     from insect_sim.graph.sim_setup import build_setup
     system = build_setup("hoverfly", SPW, "midpoint", inflow, aero).system
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
     due = {e["at_step"]: [parse_request(list(e["values"]), list(e["values"].values()), DisturbanceLimits(), system,
                                         e["at_step"] * system.dt_s)] for e in SCRIPT}
-    law = make_law(analyse_insect("hoverfly", with_paper_check=False), "paper",
-                   plant=simulation_plant(DEFAULT_PLANT, system, "midpoint"))
+    law = build_control_law(ControlLawValues("hoverfly", SPW, inflow, aero, load_mode="midpoint")).law
     assert law.plant == "wingbeat"
     return run_closed_loop(system, orbit, law, WINGBEATS * SPW, "midpoint", due)
 

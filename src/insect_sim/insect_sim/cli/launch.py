@@ -105,55 +105,36 @@ def check_options(args) -> dict:
     return options
 
 
+#: the control-law parameters (graph/control_parameters.ControlLawValues) -> this command's options
+LAW_OPTIONS = {"design": "--controller", "delay_wingbeats": "--controller-delay",
+               "input_weight_scale": "--input-weight-scale", "input_limit_deg": "--input-limit-deg",
+               "dither_deg": "--dither-deg", "plant": "--controller-plant", "insect": "--insect",
+               "steps_per_wingbeat": "--steps-per-wingbeat", "inflow": "--inflow", "aero": "--aero"}
+
+
 def controller_options(args) -> dict:
-    """The flight controller's node parameters from the options (empty with --controller off);
-    the design is made here once, so a setting it cannot use is refused before any process starts."""
+    """The flight controller's node parameters from the options (empty with --controller off).
+    The law is checked here with the nodes' own construction (graph/control_parameters
+    check_control_law), so a setting they cannot use is refused before any process starts."""
+    optional = (("input_weight_scale", args.input_weight_scale), ("input_limit_deg", args.input_limit_deg),
+                ("dither_deg", args.dither_deg), ("plant", args.controller_plant))
     if args.controller == "off":
-        for option, value in (("--controller-delay", args.controller_delay != 1),
-                              ("--input-weight-scale", args.input_weight_scale is not None),
-                              ("--controller-plant", args.controller_plant is not None),
-                              ("--input-limit-deg", args.input_limit_deg is not None),
-                              ("--dither-deg", args.dither_deg is not None)):
+        given = [("delay_wingbeats", args.controller_delay != 1), *((k, v is not None) for k, v in optional)]
+        for name, value in given:
             if value:
-                raise UsageError(f"{option}: needs --controller paper or lqr")
+                raise UsageError(f"{LAW_OPTIONS[name]}: needs --controller paper or lqr")
         return {}
-    from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import ControlLawError, check_dither, check_input_limit, make_law
-    options = {"delay_wingbeats": args.controller_delay}
-    if args.input_weight_scale is not None:
-        options["input_weight_scale"] = args.input_weight_scale
-    if args.input_limit_deg is not None:
-        options["input_limit_deg"] = _checked_degrees("--input-limit-deg", args.input_limit_deg, check_input_limit)
-    if args.dither_deg is not None:
-        options["dither_deg"] = _checked_degrees("--dither-deg", args.dither_deg, check_dither)
-    if args.controller_plant is not None:
-        options["plant"] = args.controller_plant
-    kwargs = {"input_weight_scale": args.input_weight_scale} if args.input_weight_scale is not None else {}
-    from insect_sim.dynamics.stepper import DEFAULT_LOAD_STRATEGY
-    from insect_sim.dynamics.wingbeat_plant import simulation_plant
-    from insect_sim.graph.sim_setup import build_setup
-    plant = args.controller_plant or DEFAULT_PLANT
+    from insect_sim.graph.control_parameters import ControlLawValues, ControlParameterError, check_control_law
+    from insect_sim.graph.process import ParameterError
+    options = {"delay_wingbeats": args.controller_delay, **{k: v for k, v in optional if v is not None}}
     try:
-        # the node's construction (flight_controller_node), so the design checked is the one it runs
-        setup = build_setup(args.insect, args.steps_per_wingbeat, DEFAULT_LOAD_STRATEGY, args.inflow, args.aero,
-                            loads=plant == "wingbeat")
-        make_law(analyse_insect(args.insect, with_paper_check=False), args.controller, args.controller_delay,
-                 plant=simulation_plant(plant, setup.system, setup.load_mode), **kwargs)
-    except ControlLawError as exc:
+        check_control_law(ControlLawValues(args.insect, args.steps_per_wingbeat, args.inflow, args.aero,
+                                           design=args.controller, **options))
+    except ControlParameterError as exc:
+        raise UsageError(f"{LAW_OPTIONS.get(exc.parameter, exc.parameter)}: {exc.reason}") from None
+    except ParameterError as exc:
         raise UsageError(f"--controller {args.controller}: {exc}") from None
     return options
-
-
-def _checked_degrees(option: str, value_deg: float, check) -> float:
-    """``value_deg`` if the control law's ``check`` (in radians) accepts it, else UsageError."""
-    import math
-
-    from insect_stability.control_law import ControlLawError
-    try:
-        check(math.radians(value_deg))
-    except ControlLawError as exc:
-        raise UsageError(f"{option}: {exc}") from None
-    return value_deg
 
 
 def graph_specs(args, options: dict, script=(), max_steps: int = 0, clock_monitor: str | None = None):

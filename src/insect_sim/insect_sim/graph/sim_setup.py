@@ -1,10 +1,11 @@
-"""Parameters every simulation node declares, and the library objects built from them once."""
+"""Parameters every simulation node declares, and the library objects built from them once.
+
+The construction (:func:`build_setup`) imports no ROS (the declarations import rcl_interfaces
+when they run), so `insect-hover launch` checks its options with it before any process starts."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 
 from insect_aero.inflow import NO_INFLOW, InflowModel
 from insect_aero.insects import InsectParams, load_insect
@@ -57,6 +58,17 @@ def build_setup(insect_name: str, steps_per_wingbeat: int, load_mode: str, inflo
     return SimulationSetup(insect, trim, system, load_mode, model, aero)
 
 
+def _descriptor(**fields):
+    """A read-only parameter descriptor."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    return ParameterDescriptor(read_only=True, **fields)
+
+
+def _integer_range(low: int, high: int):
+    from rcl_interfaces.msg import IntegerRange
+    return IntegerRange(from_value=low, to_value=high, step=1)
+
+
 def declare_simulation_parameters(node, loads: bool = True) -> SimulationSetup:
     """Declare ``insect``, ``steps_per_wingbeat``, ``load_mode``, ``inflow`` and (with ``loads``)
     ``aero`` (all read-only) and build the setup.
@@ -65,8 +77,8 @@ def declare_simulation_parameters(node, loads: bool = True) -> SimulationSetup:
     """
     insect = declare_insect(node)
     steps = declare_steps_per_wingbeat(node)
-    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, ParameterDescriptor(
-        description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}", read_only=True)).value
+    mode = node.declare_parameter("load_mode", DEFAULT_LOAD_STRATEGY, _descriptor(
+        description=f"kinematics sample time of the held loads: one of {HELD_STRATEGIES}")).value
     inflow = declare_inflow(node)
     aero = declare_aero(node) if loads else "blade_element"
     return build_setup(insect, steps, mode, inflow, aero, loads=loads)
@@ -74,33 +86,30 @@ def declare_simulation_parameters(node, loads: bool = True) -> SimulationSetup:
 
 def declare_inflow(node) -> str:
     """Declare the read-only ``inflow`` parameter (trim, derivatives and loads of the graph)."""
-    return node.declare_parameter("inflow", "none", ParameterDescriptor(
+    return node.declare_parameter("inflow", "none", _descriptor(
         description="induced velocity: none (air at rest), uniform[:K] (actuator disk, Ellington's "
                     "induced-power factor K, default 1) or local[:K[:N]] (momentum balance per annulus x "
-                    "stroke-sector cell, N sectors); quasi-steady in the body state; docs/physics.md",
-        read_only=True)).value
+                    "stroke-sector cell, N sectors); quasi-steady in the body state; docs/physics.md")).value
 
 
 def declare_aero(node) -> str:
     """Declare the read-only ``aero`` parameter (the load model of the graph)."""
-    return node.declare_parameter("aero", "blade_element", ParameterDescriptor(
+    return node.declare_parameter("aero", "blade_element", _descriptor(
         description=f"load model: one of {AERO_MODELS} (paper_derivatives: blade-element loads on the "
-                    "periodic orbit plus the paper's Table 3 derivatives times the deviation; paper insects only)",
-        read_only=True)).value
+                    "periodic orbit plus the paper's Table 3 derivatives times the deviation; paper insects only)")).value
 
 
 def declare_insect(node) -> str:
     """Declare the read-only ``insect`` parameter (every node of the graph has it)."""
-    return node.declare_parameter("insect", DEFAULT_INSECT, ParameterDescriptor(
+    return node.declare_parameter("insect", DEFAULT_INSECT, _descriptor(
         description="built-in insect (hoverfly, dronefly, cranefly, hawkmoth, bumblebee) or path "
-                    "of an insect YAML file", read_only=True)).value
+                    "of an insect YAML file")).value
 
 
 def declare_steps_per_wingbeat(node) -> int:
     """Declare the read-only ``steps_per_wingbeat`` parameter (the lock-step time step)."""
-    return node.declare_parameter("steps_per_wingbeat", DEFAULT_STEPS_PER_WINGBEAT, ParameterDescriptor(
-        description="lock-step steps per wingbeat", read_only=True,
-        integer_range=[IntegerRange(from_value=8, to_value=4096, step=1)])).value
+    return node.declare_parameter("steps_per_wingbeat", DEFAULT_STEPS_PER_WINGBEAT, _descriptor(
+        description="lock-step steps per wingbeat", integer_range=[_integer_range(8, 4096)])).value
 
 
 def declare_frame_prefix(node) -> str:
@@ -109,8 +118,8 @@ def declare_frame_prefix(node) -> str:
     none in /insect, ``hf/`` in /hf), so ``-r __ns:=/hf`` alone keeps the graph's frames apart."""
     from insect_sim.graph.contract import frame_prefix
     from insect_sim.graph.frames import check_frame_prefix
-    value = node.declare_parameter("frame_prefix", frame_prefix(node.get_namespace()), ParameterDescriptor(
+    value = node.declare_parameter("frame_prefix", frame_prefix(node.get_namespace()), _descriptor(
         description="prefix of every tf frame id the node publishes (default: none in /insect, "
-                    "'<ns>/' in another namespace)", read_only=True)).value
+                    "'<ns>/' in another namespace)")).value
     with parameter_value("frame_prefix"):
         return check_frame_prefix(value)

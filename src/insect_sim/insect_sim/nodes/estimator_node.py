@@ -170,8 +170,8 @@ class EstimatorNode(Node):
         self._spw = spw
         self._closed_loop: OnlineClosedLoop | None = None
         if controlled:
-            self._law, _plant, _built_s = declare_control_law(
-                self, insect_name, spw, inflow_spec, aero, what=" (the flight controller's law, with controlled)")
+            self._law = declare_control_law(self, insect_name, spw, inflow_spec, aero,
+                                            what=" (the flight controller's law, with controlled)").law
             self._closed_loop = OnlineClosedLoop(self._law, spw, min_events=min_events, tolerance=tolerance)
             self._law_memory = initial_memory(self._law)
             # the law's output per wingbeat (from the states received) and the controls received

@@ -38,7 +38,8 @@ class FlightControllerNode(Node):
         inflow = declare_inflow(self)
         aero = declare_aero(self)
         self._required = declare_required_subscribers(self, [f"{TOPIC_CONTROL}=wing_kinematics"])
-        self._law, plant, built_s = declare_control_law(self, insect, self._spw, inflow, aero)
+        built = declare_control_law(self, insect, self._spw, inflow, aero)
+        self._law, plant, built_s = built.law, built.plant, built.built_s
         design, delay = self._law.design, self._law.delay_wingbeats
         limit_deg, dither_deg = math.degrees(self._law.limit_rad), math.degrees(self._law.dither_rad)
         self._memory = initial_memory(self._law)
