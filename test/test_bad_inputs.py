@@ -423,6 +423,9 @@ for value, reason in (('0', 'at least 1'), ('9', 'at most 8'), ('x', 'not an int
 for value, reason in (('0', 'positive'), ('nan', 'finite'), ('-1', 'positive')):
     add(f'launch-input-weight-scale-{value}', (*LAUNCH, '--controller', 'lqr', '--input-weight-scale', value),
         rf'--input-weight-scale: .*{reason}')
+for value in ('1e7', '0.0001'):
+    add(f'launch-input-weight-scale-range-{value}', (*LAUNCH, '--controller', 'lqr', '--input-weight-scale', value),
+        r'--input-weight-scale: must be in \[0\.001, 1e\+06\], got ')
 add('launch-input-limit-25', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '25'),
     r'--input-limit-deg: the input limit must be > 0 and <= 20 deg, got 25 deg')
 add('launch-input-limit-0', (*LAUNCH, '--controller', 'paper', '--input-limit-deg', '0'),
@@ -712,6 +715,7 @@ for param, value, reason in (
         ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
         ('input_limit_deg', '.nan', ''), ('steps_per_wingbeat', '4', ''),
         ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', ''),
+        ('dither_seed', '2147483648', ''), ('dither_seed', 'abc', ''), ('input_weight_scale', '1.0e7', ''),
         ('required_subscribers', "['nonsense']", r".*'nonsense' is not TOPIC=NODE"),
         ('plant', 'exact', r"the plant must be one of wingbeat, cycle_average, got 'exact'"),
         ('plant', '3', r"")):
@@ -728,7 +732,11 @@ for param, value, reason in (
         ('delay_wingbeats', '0', ''), ('delay_wingbeats', '9', ''), ('delay_wingbeats', 'abc', ''),
         ('input_weight_scale', '0.0', ''), ('input_weight_scale', '.nan', ''),
         ('input_limit_deg', '0.0', r'the input limit must be > 0'), ('input_limit_deg', '25.0', ''),
-        ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', '')):
+        ('input_limit_deg', '.nan', ''), ('input_weight_scale', '1.0e7', ''),
+        ('dither_deg', '-0.1', ''), ('dither_deg', '3.0', ''), ('dither_deg', '.nan', ''), ('dither_seed', '-1', ''),
+        ('dither_seed', '2147483648', ''), ('dither_seed', 'abc', ''),
+        ('plant', 'exact', r"the plant must be one of wingbeat, cycle_average, got 'exact'"), ('plant', '3', ''),
+        ('load_mode', 'bogus', r"'bogus' is not one of step, midpoint")):
     add(f'node-estimator-controlled-{param}-{value}', (*EST_LAW, f'{param}:={value}'),
         rf'ERROR.*parameter {param}: {reason}', how='node')
 
