@@ -113,6 +113,15 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
     design = np.array(final.design_real_uc) + 1j * np.array(final.design_imag_uc)
     np.testing.assert_array_equal(design, offline.design_eigenvalues_uc)
 
+    # the Foxglove layout's closed-loop plot (tools/foxglove): each path one float of the report
+    from support.foxglove import layout, resolve
+    for path in (p["value"] for p in layout()["configById"]["Plot!closed_loop"]["paths"]):
+        topic, rest = path.split(".", 1)
+        assert topic == qualified(TOPIC_CLOSED_LOOP)
+        values = resolve(final, "." + rest)
+        assert len(values) == 1 and isinstance(values[0], float), (path, values)
+    assert len(final.closed_real_uc) == 4           # the four plotted: none left out
+
 
 def test_estimator_told_another_law_says_so(ros_env, tmp_path):
     """The estimator's law parameters differ from the controller's: one ERROR line, and no report

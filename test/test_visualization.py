@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from insect_sim.graph.contract import TOPIC_TF, TOPIC_TF_STATIC, qualified
+from insect_sim.graph.contract import TOPIC_CLOSED_LOOP, TOPIC_TF, TOPIC_TF_STATIC, qualified
 from insect_sim.graph.contract import TOPIC_MARKERS as MARKERS_NAME, TOPIC_STATE as STATE_NAME
 from insect_sim.graph.frames import FRAME_BASE, FRAME_ODOM, WING_SIDES, wing_frame, wing_root_frame
 from insect_sim.graph.launcher import Launcher, hover_graph, ros_param
@@ -180,32 +180,11 @@ def test_render_mp4_without_ffmpeg_is_one_clear_line(recorded_bag, tmp_path, cap
     assert not out.exists()
 
 
-LAYOUT = REPO / "tools" / "foxglove" / "insect_hover.layout.json"
-
-
-def _resolve(message, path: str) -> list:
-    """The values of a Foxglove message path after the topic (``.a.b``, ``[i]``, ``[:]``,
-    ``{field=="text"}`` filters) on a decoded message; raises AttributeError/IndexError if a
-    field does not exist."""
-    import re
-    values = [message]
-    for token in re.findall(r'\.\w+|\[\d*:?\d*\]|\{\w+=="[^"]*"\}', path):
-        if token.startswith("."):
-            values = [getattr(v, token[1:]) for v in values]
-        elif token.startswith("{"):
-            field, text = re.match(r'\{(\w+)=="([^"]*)"\}', token).groups()
-            values = [v for v in values if getattr(v, field) == text]
-        elif token == "[:]":
-            values = [item for v in values for item in v]
-        else:
-            values = [v[int(token[1:-1])] for v in values]
-    return values
-
-
 def test_foxglove_layout_uses_the_bag_s_topics_and_fields(recorded_bag):
     from insect_sim.recording.bag_io import open_bag
     from insect_sim.recording.decode import topic_decoder
-    layout = json.loads(LAYOUT.read_text())
+    from support.foxglove import layout as read_layout, plot_paths, resolve
+    layout = read_layout()
     panels = layout["configById"]
 
     def leaves(node):
@@ -216,7 +195,10 @@ def test_foxglove_layout_uses_the_bag_s_topics_and_fields(recorded_bag):
     assert three_d["followTf"] == FRAME_BASE
     assert {k.removeprefix("frame:") for k in three_d["transforms"]} == {FRAME_ODOM, *EXPECTED_PARENTS}
     assert TOPIC_MARKERS in three_d["topics"] and set(three_d["topics"]) <= set(bag.topics)
-    paths = [p["value"] for key, cfg in panels.items() if key.startswith("Plot!") for p in cfg["paths"]]
+    # the closed-loop panel's paths are checked on a run with the controller (test_estimator_closed_loop)
+    closed = [p["value"] for p in panels["Plot!closed_loop"]["paths"]]
+    assert {p.split(".")[0] for p in closed} == {qualified(TOPIC_CLOSED_LOOP)}
+    paths = [p for p in plot_paths(panels) if p not in closed]
     assert {p.split(".")[0] for p in paths} >= {TOPIC_STATE}
     for field in ("u_nd", "w_nd", "q_nd", "theta_rad"):
         assert f"{TOPIC_STATE}.{field}" in paths
@@ -227,5 +209,5 @@ def test_foxglove_layout_uses_the_bag_s_topics_and_fields(recorded_bag):
         last[topic] = decoder([m for m in bag.messages({topic})][-1].data)
     for p in paths:
         topic, rest = p.split(".", 1)
-        values = _resolve(last[topic], "." + rest)
+        values = resolve(last[topic], "." + rest)
         assert len(values) == 1 and isinstance(values[0], float), (p, values)
