@@ -536,6 +536,18 @@ add('analyze-bag-several-namespaces', (*AB, '{tmp}/two_graphs.mcap', '--insect',
     files=('two_graphs.mcap',))
 add('analyze-bag-insect-yaml', (*AB, str(SAMPLE_BAG), '--insect', '{yaml}'),
     rf'{YAML_FILE}: table1\.flip_fraction|{YAML_FILE}: model\.flip_fraction', md('flip_fraction', '0.9'))
+# the flight controller's law of a controlled run (checked whether or not the bag is of one)
+for option, value, reason in (('--controller-plant', 'exact', r"invalid choice: 'exact'"),
+                              ('--input-weight-scale', '0', 'positive'),
+                              ('--input-weight-scale', '1e7', r'must be in \[0\.001, 1e\+06\], got 10000000\.0'),
+                              ('--dither-seed', '-1', 'at least 0'), ('--dither-seed', '2147483648', 'at most'),
+                              ('--dither-seed', 'x', 'not an integer'),
+                              ('--inflow', 'local:1:64', r"inflow 'local:1:64': n_sectors"),
+                              ('--aero', 'cfd', r"invalid choice: 'cfd'")):
+    add(f'analyze-bag-law{option}-{value}', (*AB, str(SAMPLE_BAG), option, value, '--out', '{tmp}/o'),
+        rf'{option}: .*{reason}', not_written=('o',))
+add('analyze-bag-law-aero-with-inflow', (*AB, str(SAMPLE_BAG), '--aero', 'paper_derivatives', '--inflow', 'uniform'),
+    r"--inflow: .*paper_derivatives takes the paper's derivatives as they are")
 
 # -- recover-bag
 add('recover-dest-missing-dir', ('recover-bag', str(SAMPLE_BAG), '{tmp}/nodir/fixed.mcap'),

@@ -122,6 +122,15 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
         assert len(values) == 1 and isinstance(values[0], float), (path, values)
     assert len(final.closed_real_uc) == 4           # the four plotted: none left out
 
+    # analyze-bag replays the closed-loop estimator on the bag: every live report, to the bit
+    from insect_sim.cli.analyze_bag import analyse_path
+    c = analyse_path(bag)[0].closed_loop
+    assert (c.verdict, c.matched, c.live_reports, c.law_verified) == ("IDENTICAL", len(reports), len(reports), True)
+    assert (c.last_wingbeat, c.converged_offline) == (final.wingbeat_index, final.converged)
+    # with another law than the run's (another input weight) it says so
+    other = analyse_path(bag, law_values={"input_weight_scale": 10.0})[0].closed_loop
+    assert other.verdict == "DIFFERENT" and not other.law_verified and other.max_design_relative_difference > 0.01
+
 
 def test_estimator_told_another_law_says_so(ros_env, tmp_path):
     """The estimator's law parameters differ from the controller's: one ERROR line, and no report

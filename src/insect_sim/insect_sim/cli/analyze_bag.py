@@ -3,13 +3,18 @@
     insect-hover analyze-bag RUN.mcap [--json] [--out DIR] [--insect NAME|PATH.yaml]
                              [--steps-per-wingbeat N] [--namespace NS] [--state-topic T] [--events-topic T]
                              [--identified-topic T] [--derivatives-topic T] [--recover]
+                             [--controller-plant P] [--input-weight-scale S] [--dither-seed N]
+                             [--inflow I] [--aero MODEL]
 
 Reads the bag (validated completely first: :func:`insect_sim.recording.bag_io.open_bag`),
 decodes the body states, disturbance events and stability reports (``mcap_ros2``'s decoder on the
 bag's own ``ros2msg`` schemas: no rclpy, no bus), and hands them to
 :func:`insect_stability.offline.analyse_bag`: the estimator's code replayed on the bag (both
 methods), the disturbance responses with the linear-model predictions, the eigenmodes, and
-whether the offline estimate equals the live one recorded in the bag.
+whether the offline estimate equals the live one recorded in the bag. A run with the flight
+controller (closed-loop reports and controls in the bag) also gets the closed-loop estimator
+replayed with the run's law (:mod:`insect_stability.offline.closed_loop`), rebuilt by the nodes'
+construction from the bag's design, delay, dither and input limit and the law options.
 
 The insect comes from the bag (``StabilityReport.insect`` on the derivatives/identified topics)
 unless ``--insect`` overrides it; the steps per wingbeat from the body states' wingbeat index.
@@ -34,11 +39,13 @@ import json
 import sys
 from pathlib import Path
 
-from insect_sim.cli.arguments import check_output_dir, int_range, namespace
-from insect_sim.graph.contract import (DEFAULT_NAMESPACE, TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED,
-                                       TOPIC_STATE, qualified)
+from insect_stability.control_law import DEFAULT_INPUT_WEIGHT_SCALE, DEFAULT_PLANT, PLANTS
 
-PROG = "insect-hover analyze-bag"
+from insect_sim.cli.arguments import (LAW_OPTIONS, UsageError, add_load_model_arguments, check_output_dir, int_range,
+                                      namespace, positive_float)
+from insect_sim.graph.control_parameters import MAX_DITHER_SEED
+from insect_sim.graph.contract import (DEFAULT_NAMESPACE, TOPIC_CLOSED_LOOP, TOPIC_CONTROL, TOPIC_DERIVATIVE_MODES,
+                                       TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE, qualified)
 
 PROG = "insect-hover analyze-bag"
 
@@ -50,6 +57,8 @@ TYPES = {
     "events": "insect_msgs/msg/DisturbanceEvent",
     "identified": "insect_msgs/msg/StabilityReport",
     "derivatives": "insect_msgs/msg/StabilityReport",
+    "controls": "insect_msgs/msg/FlightControl",
+    "closed_loop": "insect_msgs/msg/ClosedLoopReport",
 }
 
 
@@ -74,6 +83,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--recover", action="store_true",
                         help="read the complete chunks of an unfinalised (truncated) bag")
     parser.add_argument("--no-plots", action="store_true", help="with --out: write the JSON only")
+    law = parser.add_argument_group(
+        "the flight controller's law of a run with --controller (replayed with the closed-loop estimator; design, "
+        "delay, dither and input limit come from the bag; the rest must be the run's, as `launch` was given them)")
+    law.add_argument("--controller-plant", choices=PLANTS, default=DEFAULT_PLANT,
+                     help="the design plant (default %(default)s)")
+    law.add_argument("--input-weight-scale", type=positive_float, default=DEFAULT_INPUT_WEIGHT_SCALE, metavar="S",
+                     help="factor on the input weight (default %(default)g)")
+    law.add_argument("--dither-seed", type=int_range(0, MAX_DITHER_SEED), default=0, metavar="N",
+                     help="seed of the dither's signs (default 0)")
+    add_load_model_arguments(law, "the run (the wingbeat plant's simulation)")
 
 
 # ------------------------------------------------------------------------------ reading
@@ -114,7 +133,8 @@ def read_streams(path, state_topic=None, events_topic=None, identified_topic=Non
     bag.check_topics([state_topic, events_topic])
     wanted = {"state": state_topic, "events": events_topic}
     for role, given, name in (("identified", identified_topic, TOPIC_IDENTIFIED),
-                              ("derivatives", derivatives_topic, TOPIC_DERIVATIVE_MODES)):
+                              ("derivatives", derivatives_topic, TOPIC_DERIVATIVE_MODES),
+                              ("controls", None, TOPIC_CONTROL), ("closed_loop", None, TOPIC_CLOSED_LOOP)):
         topic = given or qualified(name, ns)
         if topic in bag.topics:
             wanted[role] = topic
@@ -125,14 +145,17 @@ def read_streams(path, state_topic=None, events_topic=None, identified_topic=Non
         decoders[topic] = topic_decoder(bag, topic, TYPES[role])
         role_of[topic] = role
     cols = {k: [] for k in ("order", "stamp", "step", "wb", "phase", "x", "t", "status", "dx")}
-    events, identified, derivatives = [], [], []
+    events, identified, derivatives, controls, closed_loop = [], [], [], [], []
     for order, message in enumerate(bag.messages()):
         role = role_of.get(message.topic)
         if role is None:
             continue
         msg = decode(bag, decoders[message.topic], message.data, order, message.topic, TYPES[role])
         try:
-            _collect(role, order, msg, cols, events, identified, derivatives)
+            if role in ("controls", "closed_loop"):
+                (controls if role == "controls" else closed_loop).append(_control_record(role, order, msg))
+            else:
+                _collect(role, order, msg, cols, events, identified, derivatives)
         except AttributeError as exc:   # the bag's schema lacks a field read here
             raise BagError(f"{bag.path}: topic {message.topic}: the bag's {TYPES[role]} schema has "
                            f"no field {exc.name!r}") from None
@@ -143,7 +166,26 @@ def read_streams(path, state_topic=None, events_topic=None, identified_topic=Non
                          np.array(cols["t"], dtype=float), tuple(cols["status"]),
                          np.array(cols["dx"], dtype=float).reshape(-1, 4))
     topics = {t: {"type": i.type_name, "messages": i.message_count} for t, i in sorted(bag.topics.items())}
-    return BagStreams(str(path), states, tuple(events), tuple(identified), tuple(derivatives), topics), bag
+    return BagStreams(str(path), states, tuple(events), tuple(identified), tuple(derivatives), topics,
+                      tuple(controls), tuple(closed_loop)), bag
+
+
+def _control_record(role, order, msg):
+    """A FlightControl or ClosedLoopReport as its offline record."""
+    import numpy as np
+
+    from insect_stability.offline.closed_loop import ClosedLoopRecord, ControlRecord
+    if role == "controls":
+        return ControlRecord(order, int(msg.wingbeat_index),
+                             (float(msg.stroke_amplitude_rad), float(msg.mean_stroke_rad), float(msg.alpha_equal_rad),
+                              float(msg.alpha_differential_rad)), tuple(float(v) for v in msg.unsaturated_rad),
+                             float(msg.input_limit_rad))
+    n = int(msg.closed_matrix_size)
+    return ClosedLoopRecord(order, int(msg.wingbeat_index), str(msg.design), int(msg.delay_wingbeats),
+                            float(msg.dither_rad), bool(msg.law_verified), bool(msg.converged),
+                            tuple(complex(a, b) for a, b in zip(msg.closed_real_uc, msg.closed_imag_uc)),
+                            tuple(complex(a, b) for a, b in zip(msg.design_real_uc, msg.design_imag_uc)),
+                            np.array(msg.closed_matrix, dtype=float).reshape(n, n))
 
 
 def _collect(role, order, msg, cols, events, identified, derivatives) -> None:
@@ -193,10 +235,13 @@ def _check_finite(path, topic, cols) -> None:
                        "the analysis refuses them rather than fit around them")
 
 
-def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=False, **topics):
-    """(BagAnalysis, note) for a bag file; raises BagError / InsectParameterError / BagAnalysisError."""
+def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=False, law_values: dict | None = None,
+                 **topics):
+    """(BagAnalysis, note) for a bag file; raises BagError / InsectParameterError / BagAnalysisError
+    / ParameterError (the law of a run with the controller: :func:`run_law`)."""
     from insect_aero.insects import InsectParameterError, load_insect
     from insect_stability.offline import analyse_bag
+    from insect_stability.offline.replay import infer_steps_per_wingbeat
 
     streams, bag = read_streams(path, allow_unfinalised=allow_unfinalised, **topics)
     if insect is not None:
@@ -212,7 +257,27 @@ def analyse_path(path, insect=None, steps_per_wingbeat=None, allow_unfinalised=F
             raise InsectParameterError(f"{path}: the bag's insect {name!r} is not a built-in one ({exc}); "
                                        "give --insect PATH.yaml") from exc
         source = "bag"
-    return analyse_bag(streams, params, insect_source=source, steps_per_wingbeat=steps_per_wingbeat), bag.note
+    law = None
+    if streams.closed_loop and streams.controls:
+        spw = steps_per_wingbeat or infer_steps_per_wingbeat(streams.states)
+        law = run_law(streams, insect if insect is not None else streams.insect_name, spw, law_values or {})
+    return analyse_bag(streams, params, insect_source=source, steps_per_wingbeat=steps_per_wingbeat,
+                       law=law), bag.note
+
+
+def run_law(streams, insect: str, spw: int, values: dict):
+    """The flight controller's law of the run, by the nodes' construction
+    (graph/control_parameters.build_control_law): design, delay and dither from the first
+    ClosedLoopReport, the input limit from the first FlightControl, the rest from ``values``
+    (ControlLawValues fields: the options)."""
+    import math
+
+    from insect_sim.graph.control_parameters import ControlLawValues, build_control_law
+    first = streams.closed_loop[0]
+    return build_control_law(ControlLawValues(
+        insect, spw, design=first.design, delay_wingbeats=first.delay_wingbeats,
+        dither_deg=math.degrees(first.dither_rad), input_limit_deg=math.degrees(streams.controls[0].input_limit_rad),
+        **values)).law
 
 
 def write_outputs(result, out_dir, plots: bool = True) -> dict:
@@ -233,10 +298,30 @@ def write_outputs(result, out_dir, plots: bool = True) -> dict:
     return files
 
 
+def checked_law_options(args) -> dict:
+    """The law options as ControlLawValues fields, checked as the nodes check them (a bad one is
+    refused whether or not the bag is of a run with the controller)."""
+    from insect_sim.dynamics.paper_loads import simulation_inflow
+    from insect_sim.graph.control_parameters import ControlLawValues, ControlParameterError, check_control_values
+    values = {"plant": args.controller_plant, "input_weight_scale": args.input_weight_scale,
+              "dither_seed": args.dither_seed, "inflow": args.inflow, "aero": args.aero}
+    try:
+        check_control_values(ControlLawValues("", 0, **values))
+    except ControlParameterError as exc:
+        raise UsageError(f"{LAW_OPTIONS[exc.parameter]}: {exc.reason}") from None
+    try:
+        simulation_inflow(args.inflow, args.aero)
+    except ValueError as exc:
+        raise UsageError(f"--inflow: {exc}") from None
+    return values
+
+
 def run(args: argparse.Namespace) -> int:
     from insect_aero.insects import InsectParameterError
     from insect_stability import offline
 
+    from insect_sim.graph.control_parameters import ControlParameterError
+    from insect_sim.graph.process import ParameterError
     from insect_sim.recording.bag_io import BagError
 
     if args.out:
@@ -244,9 +329,14 @@ def run(args: argparse.Namespace) -> int:
     topics = dict(state_topic=args.state_topic, events_topic=args.events_topic,
                   identified_topic=args.identified_topic, derivatives_topic=args.derivatives_topic,
                   namespace=args.namespace)
+    law_values = checked_law_options(args)
     try:
         result, note = analyse_path(args.bag, insect=args.insect, steps_per_wingbeat=args.steps_per_wingbeat,
-                                    allow_unfinalised=args.recover, **topics)
+                                    allow_unfinalised=args.recover, law_values=law_values, **topics)
+    except ControlParameterError as exc:
+        raise UsageError(f"{LAW_OPTIONS.get(exc.parameter, exc.parameter)}: {exc.reason}") from None
+    except ParameterError as exc:        # build_setup's (the bag's insect or the load model)
+        raise UsageError(f"{args.bag}: the run's law: {exc}") from None
     except (BagError, InsectParameterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

@@ -130,6 +130,15 @@ def namespace(text: str) -> str:
         raise argparse.ArgumentTypeError(f'not a graph namespace: {error}') from None
 
 
+#: the flight controller's law parameters (graph/control_parameters.ControlLawValues) -> the
+#: options of `launch` and `analyze-bag` that give them
+LAW_OPTIONS = {"design": "--controller", "delay_wingbeats": "--controller-delay",
+               "input_weight_scale": "--input-weight-scale", "input_limit_deg": "--input-limit-deg",
+               "dither_deg": "--dither-deg", "dither_seed": "--dither-seed", "plant": "--controller-plant",
+               "insect": "--insect", "steps_per_wingbeat": "--steps-per-wingbeat", "inflow": "--inflow",
+               "aero": "--aero"}
+
+
 def add_load_model_arguments(parser, inflow_effect: str, aero_note: str = "") -> None:
     """``--inflow none|uniform[:K]|local[:K[:N]]`` and ``--aero`` of the wingbeat-resolved
     commands (simulate, identify, launch, demo): one definition, the choices from

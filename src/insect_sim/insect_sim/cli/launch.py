@@ -21,7 +21,7 @@ import time
 
 from insect_stability.control_design import DESIGNS
 
-from insect_sim.cli.arguments import (STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
+from insect_sim.cli.arguments import (LAW_OPTIONS, STEPS_PER_WINGBEAT, UsageError, add_load_model_arguments, check_output_file,
                                       finite_float, int_range, namespace, positive_float)
 from insect_sim.graph.contract import DEFAULT_NAMESPACE, clock_topic, namespace_ros_args
 from insect_sim.graph.launcher import Launcher, hover_graph, identification_script
@@ -103,13 +103,6 @@ def check_options(args) -> dict:
             raise UsageError("--record: needs separate processes (drop --single-process)")
         check_output_file(args.record, "--record", force=args.overwrite)
     return options
-
-
-#: the control-law parameters (graph/control_parameters.ControlLawValues) -> this command's options
-LAW_OPTIONS = {"design": "--controller", "delay_wingbeats": "--controller-delay",
-               "input_weight_scale": "--input-weight-scale", "input_limit_deg": "--input-limit-deg",
-               "dither_deg": "--dither-deg", "plant": "--controller-plant", "insect": "--insect",
-               "steps_per_wingbeat": "--steps-per-wingbeat", "inflow": "--inflow", "aero": "--aero"}
 
 
 def controller_options(args) -> dict:

@@ -9,6 +9,8 @@ What it does with the streams of one run (``/insect/body_state``, ``/insect/dist
   live reports.
 * **Reconstructs the disturbance responses** and the **linear-model predictions**
   (:mod:`insect_stability.offline.segments`) for A from the derivatives and each identified A.
+* **Replays the closed-loop estimator** (:mod:`insect_stability.offline.closed_loop`) on a run
+  with the flight controller, given its law, and compares it with the live ClosedLoopReports.
 * **Eigenmodes** of every A (:func:`insect_stability.linear_model.analyse_matrix`) and, for the
   paper's insects, Table 4 of Sun, Wang & Xiong (2007).
 """
@@ -21,6 +23,7 @@ from insect_aero.insects import PAPER_INSECTS, InsectParams
 from insect_aero.nondim import ReferenceScales, reference_scales
 
 from insect_stability.linear_model import EigenAnalysis, analyse_matrix
+from insect_stability.offline.closed_loop import STATUS_DIVERGED, compare_closed_loop, replay_closed_loop
 from insect_stability.offline.records import BagAnalysis, BagAnalysisError, BagStreams, LiveComparison, model_matrices
 from insect_stability.offline.replay import compare_live, infer_steps_per_wingbeat, replay
 from insect_stability.offline.segments import disturbance_segments
@@ -102,10 +105,26 @@ def paper_table4(insect: InsectParams) -> dict | None:
     return paper_values(insect.name).get("table4")
 
 
+def closed_loop_versus_offline(streams: BagStreams, law, spw: int, estimator_options: dict, notes: list):
+    """The closed-loop estimator replayed with ``law`` vs the bag's ClosedLoopReports (None
+    without them or without the law)."""
+    if not streams.closed_loop or law is None:
+        return None
+    if not streams.controls:
+        notes.append("closed loop: the bag has closed-loop reports but no flight controls: not replayed")
+        return None
+    options = {k: v for k, v in estimator_options.items() if k in ("min_events", "tolerance")}
+    estimates, verified = replay_closed_loop(streams, law, spw, **options)
+    diverged = any(s == STATUS_DIVERGED for s in streams.states.status)
+    return compare_closed_loop(list(streams.closed_loop), estimates, verified, diverged)
+
+
 def analyse_bag(streams: BagStreams, insect: InsectParams, insect_source: str = "bag",
                 steps_per_wingbeat: int | None = None, methods=METHODS,
-                estimator_options: dict | None = None) -> BagAnalysis:
-    """The offline analysis of one run (see the module docstring)."""
+                estimator_options: dict | None = None, law=None) -> BagAnalysis:
+    """The offline analysis of one run (see the module docstring). ``law``: the flight
+    controller's law of a run with the controller (insect_stability.control_law.ControlLaw),
+    for the closed-loop replay."""
     check_streams(streams)
     st = streams.states
     spw = int(steps_per_wingbeat) if steps_per_wingbeat else infer_steps_per_wingbeat(st)
@@ -118,7 +137,8 @@ def analyse_bag(streams: BagStreams, insect: InsectParams, insect_source: str = 
     live = live_versus_offline(streams, replays, scales)
     notes.append("responses: the deviation from the periodic orbit recorded in BodyState (du_nd, ...)")
     segments = disturbance_segments(streams, spw, period_nd, model_matrices(derivatives, identified))
+    closed_loop = closed_loop_versus_offline(streams, law, spw, dict(estimator_options or {}), notes)
     wingbeats = float((int(np.max(st.step)) - int(np.min(st.step))) / spw)
     return BagAnalysis(streams.path, insect, insect_source, scales, spw, period_nd, wingbeats, estimates,
                        identified, derivatives, dsource, live, segments, paper_table4(insect), dict(streams.topics),
-                       tuple(notes))
+                       tuple(notes), closed_loop)

@@ -96,6 +96,8 @@ class BagStreams:
     identified: tuple            # ReportRecord, bag order
     derivatives: tuple           # ReportRecord
     topics: dict = field(default_factory=dict)   # name -> {"type": ..., "messages": ...}
+    controls: tuple = ()         # offline.closed_loop.ControlRecord, bag order (a run with the controller)
+    closed_loop: tuple = ()      # offline.closed_loop.ClosedLoopRecord, bag order
 
     @property
     def insect_name(self) -> str | None:
@@ -181,6 +183,9 @@ class BagAnalysis:
     paper_table4: dict | None
     topics: dict
     notes: tuple = ()
+    #: the closed-loop estimator replayed vs its live reports (offline.closed_loop; None: no
+    #: closed-loop reports in the bag, or no law given)
+    closed_loop: object = None
 
     def models(self) -> dict:
         """label -> A for the predictions / comparison: derivatives first."""

@@ -72,6 +72,23 @@ def live_summary(result: BagAnalysis) -> str:
             f"{verdict} (rounding tolerance {AGREEMENT_TOLERANCE:g} relative)")
 
 
+def closed_loop_summary(result: BagAnalysis) -> str | None:
+    c = result.closed_loop
+    if c is None:
+        return None
+    verdict = c.verdict
+    if c.differing_wingbeats:
+        verdict += (f" at {len(c.differing_wingbeats)} report(s), wingbeats "
+                    f"{', '.join(str(w) for w in c.differing_wingbeats[:5])}")
+    if not c.law_verified:
+        verdict += " (the recorded controls are not this law's output: not the run's law)"
+    last = ", ".join(signed_complex(z) for z in c.last_offline_uc)
+    return (f"closed loop live vs offline: {c.matched}/{c.live_reports} live reports reproduced; max relative "
+            f"difference {c.max_relative_difference:.3g} (design {c.max_design_relative_difference:.3g}, closed "
+            f"matrix {c.max_matrix_relative_difference:.3g}): {verdict}; wingbeat {c.last_wingbeat}: {last} U/c"
+            f"{' [converged]' if c.converged_offline else ''}")
+
+
 def render_text(result: BagAnalysis, markdown: bool = False) -> str:
     parts = [f"{result.path}: {result.insect.name} (insect from {result.insect_source}), "
              f"{result.steps_per_wingbeat} steps/wingbeat, {result.wingbeats:.0f} wingbeats, "
@@ -86,6 +103,9 @@ def render_text(result: BagAnalysis, markdown: bool = False) -> str:
     parts.append(render_table("Linear-model prediction error at the phase-0 samples "
                               "(RMS(measured - expm(A t) δx0) / RMS(measured))", header, rows, markdown))
     parts.append(live_summary(result) + "\n")
+    closed = closed_loop_summary(result)
+    if closed is not None:
+        parts.append(closed + "\n")
     for note in result.notes:
         parts.append(f"note: {note}\n")
     return "\n".join(parts)

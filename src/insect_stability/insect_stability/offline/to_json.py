@@ -22,6 +22,7 @@ def to_json_dict(result: BagAnalysis) -> dict:
         "identified": {method: identified_json(result, method) for method in result.identified},
         "derivatives": derivatives_json(result),
         "live_vs_offline": live_json(result.live) if result.live is not None else None,
+        "closed_loop_live_vs_offline": closed_loop_json(result.closed_loop) if result.closed_loop is not None else None,
         "segments": [segment_json(result, seg) for seg in result.segments],
         "paper_table4_Uc": [json_pair(z) for z in paper_table4_eigenvalues(result.paper_table4)] or None,
         "notes": list(result.notes),
@@ -61,6 +62,22 @@ def live_json(c: LiveComparison) -> dict:
         "last_offline_eigenvalues_Uc": [json_pair(z) for z in c.last_offline_eigenvalues_uc],
         "converged_live": c.converged_live, "converged_offline": c.converged_offline,
         "differing_stamps_ns": list(c.differing_stamps_ns),
+    }
+
+
+def closed_loop_json(c) -> dict:
+    """offline.closed_loop.ClosedLoopComparison"""
+    return {
+        "live_reports": c.live_reports, "matched": c.matched, "law_verified": c.law_verified,
+        "max_relative_difference": json_number(c.max_relative_difference),
+        "max_design_relative_difference": json_number(c.max_design_relative_difference),
+        "max_closed_matrix_relative_difference": json_number(c.max_matrix_relative_difference),
+        "verdict": c.verdict, "tolerance_relative": AGREEMENT_TOLERANCE, "last_wingbeat": c.last_wingbeat,
+        "last_live_eigenvalues_Uc": [json_pair(z) for z in c.last_live_uc],
+        "last_offline_eigenvalues_Uc": [json_pair(z) for z in c.last_offline_uc],
+        "design_eigenvalues_Uc": [json_pair(z) for z in c.last_design_uc],
+        "converged_live": c.converged_live, "converged_offline": c.converged_offline,
+        "differing_wingbeats": list(c.differing_wingbeats),
     }
 
 
