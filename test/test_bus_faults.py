@@ -9,7 +9,12 @@
 - a diverged run ends non-zero with one ERROR; ``reset_on_divergence`` and ``reset_to_trim`` keep
   a run going;
 - a reader killed mid-run keeps the dynamics node in its final wait for acknowledgement longer
-  than the stall timeout: the launcher does not call that a stall (exit 0).
+  than the stall timeout: the launcher does not call that a stall (exit 0);
+- a reader that stops taking until more body states than the writer's and its own keep-all
+  histories hold are unacknowledged (Fast DDS: 5000 each by default) makes the dynamics node
+  wait for it (one warning, naming the topic and its subscribers), not fail: the run completes
+  and that reader gets every state in order; a reader that never takes again ends the run
+  after the node's step timeout with one ERROR and exit code 3 (no traceback).
 
 Each test ends on steps and events; the deadlines only guard against hangs. Every PID a test
 starts (directly or through the launcher) is gone at its end.
@@ -314,3 +319,70 @@ def test_no_stall_report_while_the_dynamics_node_waits_for_a_dead_readers_acknow
     assert result.exit_code == 0, (result.message, lines[-10:])
     # the wait was there and longer than the stall timeout: the node gave up on the dead reader
     assert any(f"not every subscriber acknowledged within {ack_s}" in line for line in lines), lines[-10:]
+
+
+#: more body states than a stalled reader's and the writer's keep-all histories hold together
+#: (Fast DDS ResourceLimitsQosPolicy max_samples, 5000 each by default; measured: the write of
+#: the 10 011th state of a reader stalled after 10 failed, 100 ms after it began, the writer's
+#: default max_blocking_time)
+PAST_TWO_HISTORIES = 10_500
+PUBLISH_WAIT = re.compile(r"^\[dynamics\].*body_state: publish waiting")
+
+
+def _slow_reader_run(ros_env, child_process, steps, step_timeout_s, stall_timeout_s):
+    """The graph with a reader of the body state that stops taking at step SPW; returns the
+    reader, the launcher's lines, its thread and the box its result goes into."""
+    reader = child_process("test/bus_tools/reader.py", "--name", "slow_reader", "--announce-step", str(SPW),
+                           "--stall", "--last-step", str(steps))
+    specs = hover_graph("hoverfly", SPW, steps, [], estimator=False, extra_state_subscribers=1,
+                        step_timeout_s=step_timeout_s)
+    lines = []
+    launcher = Launcher(specs, env=ros_env, echo=lines.append, stall_timeout_s=stall_timeout_s,
+                        stop_timeout_s=HANG_GUARD_S)
+    box = {}
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
+                              daemon=True)
+    thread.start()
+    return reader, lines, thread, box, launcher
+
+
+def test_a_reader_stalled_past_the_writers_history_holds_the_lock_step_and_gets_every_state(ros_env,
+                                                                                            child_process):
+    steps = PAST_TWO_HISTORIES + 2 * SPW
+    reader, lines, thread, box, launcher = _slow_reader_run(ros_env, child_process, steps, HANG_GUARD_S,
+                                                            HANG_GUARD_S)
+    try:
+        reader.wait_for_line(r"^at \d+", HANG_GUARD_S)
+        # the run ends here without the wait: "Failed to publish" and a traceback
+        while not any(PUBLISH_WAIT.search(line) for line in lines) and thread.is_alive():
+            thread.join(0.05)
+        reader.send(signal.SIGUSR1)
+        thread.join(HANG_GUARD_S)
+    finally:
+        if thread.is_alive():
+            launcher.stop()
+    result = box["result"]
+    assert result.exit_code == 0, (result.message, lines[-10:])
+    assert not any("Traceback" in line or "Failed to publish" in line for line in lines), lines[-20:]
+    waits = [line for line in lines if PUBLISH_WAIT.search(line)]
+    assert len(waits) == 1 and "slow_reader" in waits[0], waits
+    got = reader.wait_for_line(r"^got (\d+) states, (.*)$", HANG_GUARD_S)
+    assert (int(got.group(1)), got.group(2)) == (steps + 1, f"steps 0..{steps} in order")
+
+
+def test_a_reader_that_never_takes_again_ends_the_run_with_one_error_after_the_step_timeout(ros_env,
+                                                                                           child_process):
+    steps, step_timeout_s = PAST_TWO_HISTORIES + 64 * SPW, 3.0
+    reader, lines, thread, box, launcher = _slow_reader_run(ros_env, child_process, steps, step_timeout_s,
+                                                            HANG_GUARD_S)
+    try:
+        thread.join(HANG_GUARD_S)
+    finally:
+        if thread.is_alive():
+            launcher.stop()
+    result = box["result"]
+    assert result.exit_code == 1 and result.exit_codes["dynamics"] == 3, (result.message, lines[-10:])
+    assert not any("Traceback" in line or "Failed to publish" in line for line in lines), lines[-20:]
+    errors = [line for line in lines if line.startswith("[dynamics]") and "ERROR" in line]
+    assert len(errors) == 1 and "body_state" in errors[0] and "slow_reader" in errors[0], errors
+    assert "got " not in reader.output()

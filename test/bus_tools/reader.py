@@ -1,12 +1,18 @@
 """Test helper (a real reader process on the real bus): a reliable body-state subscriber of the
-graph's lock-step QoS that a test kills mid-run, so that the dynamics node has a dead reader to
-wait for at the end.
+graph's lock-step QoS, for a test to kill mid-run (a dead reader the dynamics node waits for at
+the end) or to stall (a slow reader that falls behind the writer's history).
 
     python test/bus_tools/reader.py --name dead_reader --announce-step K
+    python test/bus_tools/reader.py --name slow_reader --announce-step K --stall --last-step N
 
 It prints ``at K`` once it has a body state of step K or later and keeps reading until killed.
 Run it with a Fast DDS profile of a long participant lease (LONG_LEASE_PROFILE) and the others
 keep its reader matched, unacknowledging, for that long after it is killed.
+
+With ``--stall`` it stops taking at step K: it stays in that state's callback (its participant
+alive, Fast DDS still receiving into the reader's history) until SIGUSR1, then reads on. With
+``--last-step N`` it prints ``got C states, steps 0..N in order`` (or what it got instead) when
+the state of step N comes.
 """
 from __future__ import annotations
 
@@ -36,7 +42,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--name", required=True)
     parser.add_argument("--announce-step", type=int, required=True)
+    parser.add_argument("--stall", action="store_true", help="stop taking at the announced step until SIGUSR1")
+    parser.add_argument("--last-step", type=int, default=None, help="report the states seen when this step comes")
     args = parser.parse_args(argv)
+    import signal
+    import time
+
     import rclpy
     from rclpy.experimental import EventsExecutor
 
@@ -45,12 +56,22 @@ def main(argv=None) -> int:
     from insect_sim.graph.endpoints import LateSubscription
     rclpy.init()
     node = rclpy.create_node(args.name)
-    announced = []
+    announced, steps, resumed = [], [], []
+    signal.signal(signal.SIGUSR1, lambda *_: resumed.append(True))
 
     def on_state(msg):
+        steps.append(msg.step_index)
         if msg.step_index >= args.announce_step and not announced:
             announced.append(msg.step_index)
             print(f"at {msg.step_index}", flush=True)
+            while args.stall and not resumed:      # the signal's handler runs between the sleeps
+                time.sleep(0.05)
+            if args.stall:
+                print(f"resumed at {msg.step_index}", flush=True)
+        if msg.step_index == args.last_step:
+            in_order = steps == list(range(args.last_step + 1))
+            print(f"got {len(steps)} states, " + (f"steps 0..{args.last_step} in order" if in_order else
+                  f"not steps 0..{args.last_step} in order (first {steps[:3]}, last {steps[-3:]})"), flush=True)
     # created once the writer is known, as the graph's nodes do (graph/endpoints.LateSubscription)
     late = LateSubscription(node, BodyState, qualified(TOPIC_STATE), on_state, LOCKSTEP_QOS)  # noqa: F841
     executor = EventsExecutor()
