@@ -382,7 +382,7 @@ def test_a_reader_that_never_takes_again_ends_the_run_with_one_error_after_the_s
             launcher.stop()
     result = box["result"]
     assert result.exit_code == 1 and result.exit_codes["dynamics"] == 3, (result.message, lines[-10:])
-    assert not any("Traceback" in line or "Failed to publish" in line for line in lines), lines[-20:]
+    assert not any("Traceback" in line for line in lines), lines[-20:]
     errors = [line for line in lines if line.startswith("[dynamics]") and "ERROR" in line]
     assert len(errors) == 1 and "body_state" in errors[0] and "slow_reader" in errors[0], errors
     assert "got " not in reader.output()

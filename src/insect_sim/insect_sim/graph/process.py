@@ -31,6 +31,10 @@ class StopFlag:
     spins with ``spin_once`` in :func:`spin_until` instead.
     """
 
+    #: the flag whose handlers are installed in this process (signal handlers are per process):
+    #: a wait inside a callback (:class:`WaitingPublisher`) ends on it
+    installed: "StopFlag | None" = None
+
     def __init__(self) -> None:
         self.signal: int | None = None
 
@@ -42,6 +46,7 @@ class StopFlag:
 
         signal.signal(signal.SIGINT, handler)
         signal.signal(signal.SIGTERM, handler)
+        StopFlag.installed = self
         return self
 
     def __bool__(self) -> bool:
@@ -52,6 +57,119 @@ def spin_until(executor, stop: StopFlag, done=lambda: False, poll_s: float = 0.0
     """Spin ``executor`` until a stop signal or ``done()``."""
     while not stop and not done():
         executor.spin_once(timeout_sec=poll_s)
+
+
+def stop_requested() -> bool:
+    """True once SIGINT/SIGTERM came to a process that installed a :class:`StopFlag`."""
+    return StopFlag.installed is not None and bool(StopFlag.installed)
+
+
+#: the start of rclpy's RCLError when rmw_publish failed (rmw_fastrtps: "cannot publish data")
+PUBLISH_FAILED = "Failed to publish"
+#: how long a lock-step publish waits for its slowest reader before the node gives up (the
+#: dynamics node: its step_timeout_s)
+PUBLISH_STALL_LIMIT_S = 10.0
+#: a publish that waits this long is reported (once per publisher; the rest are counted)
+PUBLISH_WARN_AFTER_S = 1.0
+
+
+class WaitingPublisher:
+    """A reliable keep-all publisher that waits for its slowest reader instead of failing.
+
+    Why a write fails (Fast DDS 3.2, rmw_fastrtps 9.3, rclpy 9.1, as installed): a reliable
+    keep-all DataWriter keeps every sample not yet acknowledged by every matched reader, at most
+    ``ResourceLimitsQosPolicy.max_samples`` (5000 by default; rmw_fastrtps sets no resource
+    limits, and the ROS depth does not bound a keep-all history). A reader acknowledges a sample
+    once it is in its own keep-all history, which holds up to 5000 samples not yet taken, so a
+    reader 10 000 samples behind fills both. The next ``DataWriter::write`` then waits
+    ``max_blocking_time`` (100 ms by default) for the oldest sample to be acknowledged
+    (DataWriterHistory::prepare_change -> try_remove_change) and fails; rmw_fastrtps returns
+    RMW_RET_ERROR "cannot publish data" and rclpy raises RCLError "Failed to publish: ...".
+    Measured here: a reader stalled after 10 samples, the 10 011th write failed after 0.100 s.
+
+    The failed write added nothing to the history, so writing the same message again neither
+    loses nor duplicates a sample: :meth:`publish` repeats it (each attempt blocks up to
+    ``max_blocking_time`` in Fast DDS) until the reader has made room, i.e. the node is held
+    back to the pace of its slowest reader. The first wait longer than ``warn_after_s`` is
+    logged once, naming the topic and its subscribers; every wait is counted (:attr:`waits`,
+    :attr:`waited_s`, :meth:`summary`: the dynamics node logs it at the end). With ``on_stalled``, a wait longer than ``stall_limit_s`` ends with
+    ``on_stalled(line)`` (one line naming the topic and its subscribers; the node logs it as its
+    ERROR and ends its run: an exception out of a callback would be logged by the executor with
+    its stack); without, the wait has no limit (a node that does not own the run: the one that
+    does reports the stalled lock-step). A wait also ends, the message not sent, on
+    SIGINT/SIGTERM or once ``give_up()`` is true (the node's run is over, e.g. after another
+    publisher's stall). Other attributes are the publisher's."""
+
+    def __init__(self, node, publisher, on_stalled=None, give_up=lambda: False,
+                 stall_limit_s: float = PUBLISH_STALL_LIMIT_S, warn_after_s: float = PUBLISH_WARN_AFTER_S):
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+        self._node, self._publisher = node, publisher
+        self._on_stalled, self._give_up = on_stalled, give_up
+        self._error = rclpy_implementation.RCLError
+        self.stall_limit_s = stall_limit_s if on_stalled is not None else float("inf")
+        self.warn_after_s = warn_after_s
+        self.waits, self.waited_s, self.longest_s = 0, 0.0, 0.0
+        self._warned = False
+
+    def __getattr__(self, name):
+        return getattr(self._publisher, name)
+
+    def publish(self, message) -> bool:
+        """Publish ``message``; False if it was not sent (a stall, a stop signal, ``give_up()``)."""
+        try:
+            self._publisher.publish(message)
+            return True
+        except self._error as error:
+            if not str(error).startswith(PUBLISH_FAILED):
+                raise
+            return self._wait(message, error)
+
+    def _subscribers(self) -> str:
+        names = sorted({info.node_name for info in
+                        self._node.get_subscriptions_info_by_topic(self._publisher.topic_name)})
+        return ", ".join(names) or "none"
+
+    def _wait(self, message, error) -> bool:
+        started = time.monotonic()
+        topic = self._publisher.topic_name
+        warned_now = False
+        while True:
+            waited_s = time.monotonic() - started
+            if stop_requested() or self._give_up():
+                return False
+            if waited_s > self.stall_limit_s:
+                self._on_stalled(
+                    f"{topic}: publish blocked for {waited_s:.1f} s (limit {self.stall_limit_s:g} s): a reliable "
+                    f"subscriber acknowledges nothing (keep-all histories full; one of: "
+                    f"{self._subscribers()}; {' '.join(str(error).split(', at ')[0].split())})")
+                return False
+            if not self._warned and waited_s >= self.warn_after_s:
+                self._warned = warned_now = True
+                self._node.get_logger().warning(
+                    f"{topic}: publish waiting: a reliable subscriber is a full keep-all history behind "
+                    f"(one of: {self._subscribers()}); the node waits for it"
+                    + (f", up to {self.stall_limit_s:g} s a message" if self._on_stalled is not None else "")
+                    + " (only a node's first wait is reported; all are counted)")
+            try:
+                self._publisher.publish(message)
+                break
+            except self._error as again:
+                if not str(again).startswith(PUBLISH_FAILED):
+                    raise
+                error = again
+        waited_s = time.monotonic() - started
+        self.waits, self.waited_s = self.waits + 1, self.waited_s + waited_s
+        self.longest_s = max(self.longest_s, waited_s)
+        if warned_now:
+            self._node.get_logger().info(f"{topic}: publish went through after {waited_s:.1f} s")
+        return True
+
+    def summary(self) -> str | None:
+        """One line on the waits of this publisher, None if it never waited."""
+        if not self.waits:
+            return None
+        return (f"{self._publisher.topic_name}: {self.waits} publish(es) waited for a slow subscriber, "
+                f"{self.waited_s:.1f} s in all (longest {self.longest_s:.1f} s)")
 
 
 class ParameterError(ValueError):

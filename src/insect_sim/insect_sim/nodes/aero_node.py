@@ -29,7 +29,7 @@ from insect_sim.graph.contract import WING_STATE_FIELDS
 from insect_sim.graph.convert import angles_from_values, wrench_values_ros
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
 from insect_sim.dynamics.stepper import kinematics_time_s, strip_inputs
-from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.process import WaitingPublisher, run_nodes, wait_for_subscribers
 from insect_sim.graph.frames import FRAME_BASE
 from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_parameters
 
@@ -107,10 +107,11 @@ class AeroNode(Node):
         self._pending_kin: dict[int, tuple[float, ...]] = {}
         self._geometry_cache: dict[tuple, object] = {}
         self._pending_state: dict[int, list] = {}
-        self._pub = self.create_publisher(AeroLoads, TOPIC_LOADS, LOCKSTEP_QOS)
+        # keep-all writers that wait for a reader a whole history behind (graph/process.py)
+        self._pub = WaitingPublisher(self, self.create_publisher(AeroLoads, TOPIC_LOADS, LOCKSTEP_QOS))
         # the total of the wing pair in ROS conventions: what the dynamics node steps with (a
         # small message; deserialising the full breakdown cost the dynamics node ~0.35 ms a step)
-        self._pub_wrench = self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS)
+        self._pub_wrench = WaitingPublisher(self, self.create_publisher(WrenchStamped, TOPIC_WRENCH, LOCKSTEP_QOS))
         self._wrench_frame = frame_prefix + FRAME_BASE
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_WRENCH}=dynamics"])

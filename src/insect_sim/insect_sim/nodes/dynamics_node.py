@@ -51,7 +51,7 @@ from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_
                                        TOPIC_TF_STATIC, TOPIC_WRENCH)
 from insect_sim.graph.contract import final_wait_line
 from insect_sim.graph.endpoints import LateSubscription, parse_endpoint_list, unmatched_endpoints
-from insect_sim.graph.process import parameter_value, run_nodes
+from insect_sim.graph.process import WaitingPublisher, parameter_value, run_nodes
 from insect_aero.kinematics import ControlInputs
 from insect_msgs.msg import BodyState, DisturbanceEvent, FlightControl
 from tf2_msgs.msg import TFMessage
@@ -185,12 +185,14 @@ class DynamicsNode(Node):
                 check_schedule(self._pending_requests(), step, req, self._dev, self._limits)
                 self._schedule(step, req)
 
-        self._pub_clock = self.create_publisher(Clock, TOPIC_CLOCK, LOCKSTEP_QOS)
-        self._pub_state = self.create_publisher(BodyState, TOPIC_STATE, LOCKSTEP_QOS)
-        self._pub_strobe = self.create_publisher(BodyState, TOPIC_STROBE, LOCKSTEP_QOS)
-        self._pub_events = self.create_publisher(DisturbanceEvent, TOPIC_EVENTS, LOCKSTEP_QOS)
-        self._pub_odom = self.create_publisher(Odometry, TOPIC_ODOM, LOCKSTEP_QOS)
-        self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, LOCKSTEP_QOS)
+        # keep-all writers that wait for a reader a whole history behind (graph/process.py
+        # WaitingPublisher), as long as for the loads of a step
+        self._publish_stalled = False
+        self._pub_clock, self._pub_state, self._pub_strobe, self._pub_events, self._pub_odom, self._pub_tf = (
+            WaitingPublisher(self, self.create_publisher(kind, topic, LOCKSTEP_QOS), self._on_publish_stalled,
+                             lambda: self.finished.done(), self._timeout_s)
+            for kind, topic in ((Clock, TOPIC_CLOCK), (BodyState, TOPIC_STATE), (BodyState, TOPIC_STROBE),
+                                (DisturbanceEvent, TOPIC_EVENTS), (Odometry, TOPIC_ODOM), (TFMessage, TOPIC_TF)))
         self._pub_tf_static = self.create_publisher(TFMessage, TOPIC_TF_STATIC, LATCHED_QOS)
         self._publish_wing_roots()
         self._controlled = self.declare_parameter("controlled", False, ParameterDescriptor(
@@ -367,6 +369,7 @@ class DynamicsNode(Node):
         if self._std_every and k % self._std_every == 0:
             self._standard_queue.append((k, stamp_from_seconds(t), self._y.copy()))
             self._publish_standard_due()
+        self._last_progress = time.monotonic()    # the wait for its loads starts now
 
     def _on_control(self, msg: FlightControl) -> None:
         self._flap.add(msg.wingbeat_index, ControlInputs(msg.stroke_amplitude_rad, msg.mean_stroke_rad,
@@ -476,14 +479,23 @@ class DynamicsNode(Node):
             wrench, kinematics = self.resolve_topic_name(TOPIC_WRENCH), self.resolve_topic_name(TOPIC_KINEMATICS)
             self.get_logger().error(
                 f"no aerodynamic loads for step {self._k} within {self._timeout_s} s: the aero or kinematics "
-                f"node stopped answering (publishers on {wrench}: {self.count_publishers(wrench)}, "
+                f"node stopped answering or waits for a slow reader (publishers on {wrench}: {self.count_publishers(wrench)}, "
                 f"on {kinematics}: {self.count_publishers(kinematics)})")
             self._finish(EXIT_STALLED)
+
+    def _on_publish_stalled(self, line: str) -> None:
+        self._publish_stalled = True
+        self.get_logger().error(line)
+        self._finish(EXIT_STALLED)
 
     def on_shutdown(self, signalled: bool = False) -> None:
         # after a completed run, let the last messages reach reliable subscribers (the recorder)
         # before the node goes; when stopped by a signal the subscribers are going too
-        if signalled:
+        for pub in (self._pub_clock, self._pub_state, self._pub_strobe, self._pub_events, self._pub_odom,
+                    self._pub_tf):
+            if (waits := pub.summary()) is not None:
+                self.get_logger().info(waits)
+        if signalled or self._publish_stalled:     # a stalled reader would not acknowledge either
             return
         started = time.monotonic()
         publishers = (self._pub_state, self._pub_strobe, self._pub_clock, self._pub_events)
@@ -495,8 +507,8 @@ class DynamicsNode(Node):
         self.get_logger().info(f"delivery acknowledged in {time.monotonic() - started:.2f} s")
 
     def _finish(self, code: int) -> None:
-        self.exit_code = code
-        if not self.finished.done():
+        if not self.finished.done():       # the first end counts (a stall in the last step's publish)
+            self.exit_code = code
             self.finished.set_result(code)
 
     @property

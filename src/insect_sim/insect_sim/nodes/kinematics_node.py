@@ -30,7 +30,7 @@ from insect_aero.kinematics import wing_angles, wingbeat_phase
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_CONTROL, TOPIC_KINEMATICS, TOPIC_STROBE,
                                        WING_STATE_FIELDS)
 from insect_sim.graph.endpoints import LateSubscription, declare_required_subscribers, wait_for_named_subscribers
-from insect_sim.graph.process import run_nodes, wait_for_subscribers
+from insect_sim.graph.process import WaitingPublisher, run_nodes, wait_for_subscribers
 from insect_msgs.msg import BodyState, FlightControl, WingKinematics
 
 from insect_aero.kinematics import ControlInputs
@@ -69,7 +69,8 @@ class KinematicsNode(Node):
                 integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)], read_only=True)).value
         # by name, not only by count: another subscriber on the domain must not stand in for ours
         self._required = declare_required_subscribers(self, [f"{TOPIC_KINEMATICS}=aero"])
-        self._pub = self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS)
+        # a keep-all writer that waits for a reader a whole history behind (graph/process.py)
+        self._pub = WaitingPublisher(self, self.create_publisher(WingKinematics, TOPIC_KINEMATICS, LOCKSTEP_QOS))
         self._controlled = self.declare_parameter("controlled", False, ParameterDescriptor(
             description=f"apply the flight controller's inputs from {TOPIC_CONTROL} (false: the trim "
                         "kinematics)", read_only=True)).value
