@@ -73,6 +73,22 @@ PUBLISH_STALL_LIMIT_S = 10.0
 PUBLISH_WARN_AFTER_S = 1.0
 
 
+def publish_retrying(publisher, message, keep_waiting) -> str | None:
+    """Publish ``message``, writing it again while rmw fails the write (a reliable keep-all
+    history full of unacknowledged samples: see :class:`WaitingPublisher`) and ``keep_waiting()``
+    is true. None once it is sent, else rmw's error in one line. Other errors are raised."""
+    from rclpy.impl.implementation_singleton import rclpy_implementation
+    while True:
+        try:
+            publisher.publish(message)
+            return None
+        except rclpy_implementation.RCLError as error:
+            if not str(error).startswith(PUBLISH_FAILED):
+                raise
+            if not keep_waiting():
+                return " ".join(str(error).split(", at ")[0].split())
+
+
 class WaitingPublisher:
     """A reliable keep-all publisher that waits for its slowest reader instead of failing.
 
@@ -92,10 +108,11 @@ class WaitingPublisher:
     ``max_blocking_time`` in Fast DDS) until the reader has made room, i.e. the node is held
     back to the pace of its slowest reader. The first wait longer than ``warn_after_s`` is
     logged once, naming the topic and its subscribers; every wait is counted (:attr:`waits`,
-    :attr:`waited_s`, :meth:`summary`: the dynamics node logs it at the end). With ``on_stalled``, a wait longer than ``stall_limit_s`` ends with
-    ``on_stalled(line)`` (one line naming the topic and its subscribers; the node logs it as its
-    ERROR and ends its run: an exception out of a callback would be logged by the executor with
-    its stack); without, the wait has no limit (a node that does not own the run: the one that
+    :attr:`waited_s`, :meth:`summary`: the dynamics node logs it at the end). With
+    ``on_stalled``, a wait longer than ``stall_limit_s`` ends with ``on_stalled(line)`` (one
+    line naming the topic and its subscribers; the node logs it as its ERROR and ends its run:
+    an exception out of a callback would be logged by the executor with its stack); without,
+    the wait has no limit (a node that does not own the run: the one that
     does reports the stalled lock-step). A wait also ends, the message not sent, on
     SIGINT/SIGTERM or once ``give_up()`` is true (the node's run is over, e.g. after another
     publisher's stall). Other attributes are the publisher's."""
@@ -122,26 +139,25 @@ class WaitingPublisher:
         except self._error as error:
             if not str(error).startswith(PUBLISH_FAILED):
                 raise
-            return self._wait(message, error)
+            return self._wait(message)
 
     def _subscribers(self) -> str:
         names = sorted({info.node_name for info in
                         self._node.get_subscriptions_info_by_topic(self._publisher.topic_name)})
         return ", ".join(names) or "none"
 
-    def _wait(self, message, error) -> bool:
+    def _wait(self, message) -> bool:
         started = time.monotonic()
         topic = self._publisher.topic_name
-        warned_now = False
-        while True:
+        warned_now, stalled = False, []
+
+        def keep_waiting() -> bool:
+            nonlocal warned_now
             waited_s = time.monotonic() - started
             if stop_requested() or self._give_up():
                 return False
             if waited_s > self.stall_limit_s:
-                self._on_stalled(
-                    f"{topic}: publish blocked for {waited_s:.1f} s (limit {self.stall_limit_s:g} s): a reliable "
-                    f"subscriber acknowledges nothing (keep-all histories full; one of: "
-                    f"{self._subscribers()}; {' '.join(str(error).split(', at ')[0].split())})")
+                stalled.append(waited_s)
                 return False
             if not self._warned and waited_s >= self.warn_after_s:
                 self._warned = warned_now = True
@@ -150,14 +166,17 @@ class WaitingPublisher:
                     f"(one of: {self._subscribers()}); the node waits for it"
                     + (f", up to {self.stall_limit_s:g} s a message" if self._on_stalled is not None else "")
                     + " (only a node's first wait is reported; all are counted)")
-            try:
-                self._publisher.publish(message)
-                break
-            except self._error as again:
-                if not str(again).startswith(PUBLISH_FAILED):
-                    raise
-                error = again
+            return True
+
+        error = publish_retrying(self._publisher, message, keep_waiting)
         waited_s = time.monotonic() - started
+        if error is not None:
+            if stalled:
+                self._on_stalled(
+                    f"{topic}: publish blocked for {waited_s:.1f} s (limit {self.stall_limit_s:g} s): a reliable "
+                    f"subscriber acknowledges nothing (keep-all histories full; one of: "
+                    f"{self._subscribers()}; {error})")
+            return False
         self.waits, self.waited_s = self.waits + 1, self.waited_s + waited_s
         self.longest_s = max(self.longest_s, waited_s)
         if warned_now:

@@ -31,7 +31,7 @@ import time
 
 from insect_sim.cli.arguments import int_range, positive_float
 from insect_sim.graph.contract import TOPIC_CLOCK
-from insect_sim.graph.process import wait_acked
+from insect_sim.graph.process import publish_retrying, wait_acked
 from insect_sim.recording import bag_io
 from insect_sim.recording.qos import playback_qos, profiles_from_yaml
 
@@ -67,15 +67,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def publish_blocking(publisher, message, deadline: float) -> None:
     """Publish on a KEEP_ALL reliable publisher, retrying while its history is full (rmw
     fails a write that stayed blocked for the max blocking time); TimeoutError at deadline."""
-    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-    while True:
-        try:
-            publisher.publish(message)
-            return
-        except _rclpy.RCLError as error:
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'{publisher.topic_name}: {error}') from None
-            time.sleep(0.001)
+    error = publish_retrying(publisher, message, lambda: time.monotonic() <= deadline)
+    if error is not None:
+        raise TimeoutError(f'{publisher.topic_name}: {error}')
 
 
 def _normalised(definition: str) -> list[str]:
