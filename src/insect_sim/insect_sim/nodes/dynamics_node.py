@@ -127,7 +127,8 @@ class DynamicsNode(Node):
         self._frame_prefix = declare_frame_prefix(self)
         self._max_steps = _int_param(self, "max_steps", 0, 0, 2**62, "stop after this many steps (0: run until stopped)")
         self._timeout_s = _float_param(self, "step_timeout_s", STEP_TIMEOUT_S, 0.1, 3600.0,
-                                       "wall time to wait for the loads of a step before reporting the aero node")
+                                       "wall time to wait for the loads of a step before reporting the aero node "
+                                       "(and for one publish to a reader a whole keep-all history behind)")
         self._startup_timeout_s = _float_param(self, "startup_timeout_s", 60.0, 1.0, 3600.0,
                                                "wall time to wait for the graph to be matched")
         self._min_state_subs = _int_param(self, "min_state_subscribers", 1, 0, 64,
