@@ -14,7 +14,9 @@
   histories hold are unacknowledged (Fast DDS: 5000 each by default) makes the dynamics node
   wait for it (one warning, naming the topic and its subscribers), not fail: the run completes
   and that reader gets every state in order; a reader that never takes again ends the run
-  after the node's step timeout with one ERROR and exit code 3 (no traceback).
+  after the node's step timeout with one ERROR and exit code 3 (no traceback); the launcher's
+  recorder stopped (SIGSTOP) for more steps than a writer's history holds holds the graph back,
+  and once continued records every state, clock and wing-kinematics message.
 
 Each test ends on steps and events; the deadlines only guard against hangs. Every PID a test
 starts (directly or through the launcher) is gone at its end.
@@ -386,3 +388,54 @@ def test_a_reader_that_never_takes_again_ends_the_run_with_one_error_after_the_s
     errors = [line for line in lines if line.startswith("[dynamics]") and "ERROR" in line]
     assert len(errors) == 1 and "body_state" in errors[0] and "slow_reader" in errors[0], errors
     assert "got " not in reader.output()
+
+
+def test_a_recorder_stopped_past_a_writers_history_holds_the_graph_and_records_every_step(ros_env, tmp_path):
+    """The launcher's recorder reads every topic; SIGSTOPped it acknowledges nothing, so each
+    writer's history (5000) fills: the writers wait. A long participant lease keeps the stopped
+    recorder matched (else its peers would drop it after the default 20 s)."""
+    import sys
+
+    sys.path.insert(0, "test/bus_tools")
+    from reader import LONG_LEASE_PROFILE
+
+    from mcap_ros2.reader import read_ros2_messages
+    profile = tmp_path / "long_lease.xml"
+    profile.write_text(LONG_LEASE_PROFILE)
+    env = {**ros_env, "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
+    steps, bag = 5000 + 64 * SPW, tmp_path / "run.mcap"
+    specs = hover_graph("hoverfly", SPW, steps, [], record=str(bag), estimator=False, step_timeout_s=HANG_GUARD_S)
+    lines = []
+    launcher = Launcher(specs, env=env, echo=lines.append, stall_timeout_s=HANG_GUARD_S, stop_timeout_s=HANG_GUARD_S)
+    box = {}
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
+                              daemon=True)
+    thread.start()
+    recorder = None
+    try:
+        while thread.is_alive() and (launcher.heartbeat is None or launcher.heartbeat.steps < SPW):
+            thread.join(0.02)
+        children = {c.spec.name: c.process for c in launcher.children}
+        recorder = children["recorder"].pid
+        os.kill(recorder, signal.SIGSTOP)
+        # without the wait a node dies here ("Failed to publish"; on main the kinematics node,
+        # a wingbeat ahead, first): go on then too
+        while (thread.is_alive() and all(p.poll() is None for p in children.values())
+               and not any("publish waiting" in line for line in lines)):
+            thread.join(0.05)
+        os.kill(recorder, signal.SIGCONT)
+        thread.join(HANG_GUARD_S)
+    finally:
+        if recorder is not None and _alive(recorder):
+            os.kill(recorder, signal.SIGCONT)
+        if thread.is_alive():
+            launcher.stop()
+    result = box["result"]
+    assert result.exit_code == 0, (result.message, lines[-10:])
+    assert not any("Traceback" in line or "ERROR" in line for line in lines), lines[-20:]
+    assert any("publish waiting" in line for line in lines)
+    assert _bag_steps(bag) == list(range(steps + 1))
+    clock = [m for m in read_ros2_messages(str(bag), topics=["/clock"])]
+    assert len(clock) == steps + 1
+    kinematics = [m.ros_msg.step_index for m in read_ros2_messages(str(bag), topics=[qualified(TOPIC_KINEMATICS)])]
+    assert kinematics == list(range(len(kinematics))) and len(kinematics) >= steps + 1
