@@ -132,6 +132,12 @@ class StepHeartbeat:
         self._thread.start()
         return self
 
+    @property
+    def steps(self) -> int:
+        """The step the run has reached, as far as seen: the first step of the last wingbeat (0
+        before the first)."""
+        return self.last_step or 0
+
     def _on_state(self, data: bytes) -> None:
         self.last_step_monotonic = time.monotonic()
         self.last_step = self._step_at(data)
