@@ -24,6 +24,12 @@ Run as ``recorder FILE.mcap`` (``ros2 run insect_sim recorder FILE.mcap`` on a f
 default namespace ``/insect``, ``NS/clock`` for another) and the global ``/tf``, ``/tf_static``
 (each graph's frames carry its own prefix); without it, every namespace.
 
+Messages are taken in batches: every ``BATCH_PERIOD_S`` the process takes everything each
+subscription holds (:func:`insect_sim.graph.process.take_queued`) and writes it; no executor
+wakes it per message. Nothing is lost by waiting: the subscriptions are KEEP_ALL, the middleware
+acknowledges a sample once it is in the subscription's queue, and a batch is a few dozen messages
+(docs/recording.md, "Cost").
+
 It prints ``recorder: recording FILE`` once it is ready, and ``recorder: subscribed TOPIC
 (TYPE)`` for each topic, so a launcher can wait for it before starting a lock-step run.
 """
@@ -46,6 +52,9 @@ NODE_NAME = 'insect_hover_recorder'
 #: Topics every node has; left out unless asked for with --topics.
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
+#: how often the subscriptions are emptied: a wake-up per batch instead of one per message (at
+#: 2000 lock-step steps/s about 7 messages a step arrive, ~140 a batch)
+BATCH_PERIOD_S = 0.01
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -154,26 +163,25 @@ def in_graph(topic: str, graph_namespace: str | None) -> bool:
             or topic in (TOPIC_TF, TOPIC_TF_STATIC))
 
 
-def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, discovery_period_s,
-               log, graph_namespace=None):
+def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, log, graph_namespace=None):
     from rclpy.node import Node
 
     class RecorderNode(Node):
-        """Discovers topics, subscribes raw, writes each message as it arrives."""
+        """Discovers topics (:meth:`discover`), subscribes raw; :func:`record` takes and writes
+        what the subscriptions hold in batches (the node is spun by no executor: it has no
+        parameter services to serve)."""
 
         def __init__(self):
-            super().__init__(NODE_NAME, context=context)
+            super().__init__(NODE_NAME, context=context, start_parameter_services=False)
             self.writer = writer
             self.topics: dict[str, _Topic] = {}
             self.skipped: set[str] = set()
             self.clock_ns: int | None = None
             #: the clock whose latest value stamps messages without a header
             self.clock_topic = TOPIC_CLOCK if graph_namespace is None else clock_topic(graph_namespace)
-            self.last_message_monotonic = time.monotonic()
             self._only = set(only_topics) if only_topics else None
             self._exclude = set(exclude) | (set(DEFAULT_EXCLUDE) - (self._only or set()))
             self.discover()
-            self.timer = self.create_timer(discovery_period_s, self.discover)
 
         def wanted(self, topic: str) -> bool:
             if not in_graph(topic, graph_namespace):
@@ -230,7 +238,6 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
                     stamp = self.clock_ns or 0   # time; which /clock came first is a race)
                 write(name, data, stamp, stamp)
                 entry.count += 1
-                self.last_message_monotonic = time.monotonic()
             return on_message
 
         def on_clock(self, data: bytes) -> None:
@@ -240,7 +247,6 @@ def _make_node(writer: bag_io.BagWriter, *, context, only_topics, exclude, disco
             log_time = self.clock_ns or 0
             self.writer.write(self.clock_topic, data, log_time, log_time)
             self.topics[self.clock_topic].count += 1
-            self.last_message_monotonic = time.monotonic()
 
     return RecorderNode()
 
@@ -251,7 +257,7 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
            ros_args: list[str] | None = None, stop=None, drain_s: float = 0.25,
            max_drain_s: float = 0.25, max_take_s: float = 60.0, graph_namespace: str | None = None) -> int:
     """Record until SIGINT/SIGTERM (or until ``stop(writer)`` returns true, checked after each
-    event); returns the exit code.
+    batch); returns the exit code.
 
     The file is created (exclusively unless ``overwrite``) before ROS is initialised, so an
     existing file is refused before anything else happens.
@@ -275,32 +281,35 @@ def record(output: str, *, overwrite: bool = False, only_topics=None, exclude=()
         print(f'recorder: error: {output}: cannot create: {error.strerror or error}', file=sys.stderr)
         return 2
 
-    from rclpy.executors import ExternalShutdownException
-
     flag = StopFlag().install()
     session = node = None
     try:
         session = NodeSession(lambda context: _make_node(
             writer, context=context, only_topics=only_topics, exclude=exclude,
-            discovery_period_s=discovery_period_s, log=log, graph_namespace=graph_namespace), ros_args)
-        node, context, executor = session.node, session.context, session.executor
+            log=log, graph_namespace=graph_namespace), ros_args, spin=False)
+        node, context = session.node, session.context
         log(f'recorder: recording {output} (compression {writer.compression.name.lower()}, '
             f'chunks of {chunk_size} bytes)')
+        next_discovery = time.monotonic() + discovery_period_s
         while flag.signal is None and context.ok() and not (stop and stop(writer)):
-            executor.spin_once(timeout_sec=0.05)
-        node.timer.cancel()
+            started = time.monotonic()
+            take_queued(node, max_s=BATCH_PERIOD_S * 10)
+            if started >= next_discovery:
+                node.discover()
+                next_discovery = started + discovery_period_s
+            time.sleep(max(0.0, BATCH_PERIOD_S - (time.monotonic() - started)))
         taken, complete = take_queued(node, max_s=max_take_s)
         if not complete:
             log(f'recorder: warning: still taking messages after {max_take_s:g} s (a publisher '
                 f'outpaces the recorder); stopped with {taken} taken since the signal')
-        # Then what was in flight at the signal: spin until nothing came for drain_s, but no
-        # longer than max_drain_s (a graph that goes on publishing never goes quiet).
-        node.last_message_monotonic = drain_started = time.monotonic()
-        while (context.ok() and time.monotonic() - node.last_message_monotonic < drain_s
+        # Then what was in flight at the signal: take batches until nothing came for drain_s,
+        # but no longer than max_drain_s (a graph that goes on publishing never goes quiet).
+        last_message = drain_started = time.monotonic()
+        while (context.ok() and time.monotonic() - last_message < drain_s
                and time.monotonic() - drain_started < max_drain_s):
-            executor.spin_once(timeout_sec=0.02)
-    except ExternalShutdownException:
-        pass
+            time.sleep(BATCH_PERIOD_S)
+            if take_queued(node, max_s=max_take_s)[0]:
+                last_message = time.monotonic()
     finally:
         writer.finish()
         if session is not None:
