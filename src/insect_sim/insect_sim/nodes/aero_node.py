@@ -20,8 +20,7 @@ from rclpy.node import Node
 
 from insect_msgs.msg import AeroLoads, BodyState, WingKinematics
 
-from insect_aero.blade_element import (WingLoadBreakdown, breakdown_from_array, pair_longitudinal_loads_one,
-                                       right_wing_load_array, wing_geometry)
+from insect_aero.blade_element import pair_longitudinal_loads_one, right_wing_load_array, wing_geometry
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LOCKSTEP_QOS, TOPIC_KINEMATICS, TOPIC_LOADS, TOPIC_STATE,
                                        TOPIC_WRENCH)
 from insect_sim.graph.cdr import FlatLayout
@@ -38,21 +37,6 @@ from insect_sim.graph.sim_setup import declare_frame_prefix, declare_simulation_
 GEOMETRY_CACHE_SIZE = 8192
 
 
-#: the parts of a breakdown in the order of insect_msgs/WingLoads
-_PARTS = ("total", "translational", "rotational", "added_mass")
-
-
-def wing_loads_values(b: WingLoadBreakdown) -> list[float]:
-    """The values of an insect_msgs/WingLoads (sample 0 of ``b``) in message order: per part
-    force x, y, z then moment x, y, z."""
-    out: list[float] = []
-    for part in _PARTS:
-        loads = getattr(b, part)
-        out += loads.force_n[0].tolist()
-        out += loads.moment_nm[0].tolist()
-    return out
-
-
 def pair_total(loads: np.ndarray) -> tuple[list[float], list[float]]:
     """The wing pair's total force and moment (paper axes) from the right wing's load array
     (1, 21): the longitudinal loads (:func:`pair_longitudinal_loads_one`, bit-identical to
@@ -67,17 +51,30 @@ def wrench_values(force_n, moment_nm) -> list[float]:
     return wrench_values_ros(force_n, moment_nm)
 
 
+#: the mirror image of a part's (force x, y, z, moment x, y, z): a force is a polar vector, a
+#: moment an axial one (insect_aero.wing_frames.mirror_to_left)
+_MIRROR_6 = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
 def breakdown_values(loads: np.ndarray, scales, total=None) -> list[float]:
     """The AeroLoads values after the step index, from the right wing's load array (1, 21):
     total, right and left wing loads (paper axes), then the non-dimensional longitudinal loads;
-    ``total`` (force, moment), if given, replaces the pair's total (the paper_derivatives model)."""
-    right = breakdown_from_array(loads)
-    pair = right.both_wings()
-    values = wing_loads_values(pair)
-    f, m = (pair.total.force_n[0].tolist(), pair.total.moment_nm[0].tolist()) if total is None else total
+    ``total`` (force, moment), if given, replaces the pair's total (the paper_derivatives model).
+
+    The arithmetic of ``WingLoadBreakdown`` (``mirrored``, ``both_wings``, ``total``: the same
+    additions in the same order, so the same bits) on one (3, 6) array of parts instead of its
+    objects: built for every step a recorder is matched, those cost ~100 us a step."""
+    right = loads[0, :18].reshape(3, 6)           # translational, rotational, added mass
+    left = right * _MIRROR_6
+    pair = right + left
+    rows = np.empty((12, 6))
+    for base, parts in ((0, pair), (4, right), (8, left)):
+        rows[base] = parts[0] + parts[1] + parts[2]   # the total, as WingLoadBreakdown sums it
+        rows[base + 1:base + 4] = parts
+    values = rows.ravel().tolist()
+    f, m = (values[0:3], values[3:6]) if total is None else total
     values[0:6] = [float(v) for v in (*f, *m)]
-    return [*values, *wing_loads_values(right), *wing_loads_values(right.mirrored()),
-            float(f[0]) / scales.force_n, float(f[2]) / scales.force_n, float(m[1]) / scales.moment_nm]
+    return [*values, float(f[0]) / scales.force_n, float(f[2]) / scales.force_n, float(m[1]) / scales.moment_nm]
 
 
 class AeroNode(Node):
