@@ -8,7 +8,7 @@ gives different estimates, so the check can fail."""
 from pathlib import Path
 
 import numpy as np
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from insect_aero.insects import load_insect
 from insect_msgs.msg import BodyState, DisturbanceEvent
@@ -61,8 +61,11 @@ def _estimates(ros_context, messages):
         return result
     node._estimator.estimate = recorded
     try:
-        for topic, msg in messages:
-            (node._on_state_received if topic == STATE else node._on_event)(msg)
+        for topic, msg in messages:      # the node reads the body state as bytes (raw), events as messages
+            if topic == STATE:
+                node._on_state_received(serialize_message(msg))
+            else:
+                node._on_event(msg)
         return out
     finally:
         node.destroy_node()

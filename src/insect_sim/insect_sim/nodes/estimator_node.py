@@ -37,14 +37,16 @@ if "numpy" not in sys.modules:
 
 import math
 from collections import deque
+from typing import NamedTuple
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
 from insect_aero.insects import load_insect
-from insect_sim.graph.cdr import serialize_canonical
+from insect_sim.graph.cdr import FlatLayout, serialize_canonical
 from insect_sim.graph.contract import (DEFAULT_NAMESPACE, LATCHED_QOS, LOCKSTEP_QOS, TOPIC_CLOSED_LOOP, TOPIC_CONTROL,
                                        TOPIC_DERIVATIVE_MODES, TOPIC_EVENTS, TOPIC_IDENTIFIED, TOPIC_STATE)
 from insect_sim.graph.control_parameters import declare_control_law
@@ -128,6 +130,24 @@ def closed_loop_msg(estimate: OnlineClosedLoopEstimate, law: ControlLaw, insect:
     return msg
 
 
+class _State(NamedTuple):
+    """The fields of a BodyState the estimator uses (decoded from its bytes, no message object)."""
+    sec: int
+    nanosec: int
+    step_index: int
+    status: str
+    events_applied: int
+    deviation: tuple[float, float, float, float]   # du_nd, dw_nd, dq_nd, dtheta_rad
+
+    @property
+    def stamp(self) -> Time:
+        return Time(sec=self.sec, nanosec=self.nanosec)
+
+
+_STATE_FIELDS = ("header.stamp.sec", "header.stamp.nanosec", "step_index", "status", "events_applied",
+                 "du_nd", "dw_nd", "dq_nd", "dtheta_rad")
+
+
 class EstimatorNode(Node):
     def __init__(self, **kwargs):
         # in /insect unless told otherwise (``-r __ns:=/hf`` on the command line wins)
@@ -184,10 +204,15 @@ class EstimatorNode(Node):
         else:
             self._pub_identified = self.create_publisher(StabilityReport, TOPIC_IDENTIFIED, LOCKSTEP_QOS)
         self._pub_derivatives = self.create_publisher(StabilityReport, TOPIC_DERIVATIVE_MODES, LATCHED_QOS)
-        self._held: deque[BodyState] = deque()
+        # the body state read as bytes (graph/cdr.FlatLayout): a BodyState message object cost
+        # ~13 us a state to build, at every lock-step step
+        self._state_layout = FlatLayout(BodyState)
+        self._state_fields = [self._state_layout.index(p) for p in _STATE_FIELDS]
+        self._held: deque[_State] = deque()
         self._events_received: list[int] = []     # effective steps, in the order published
         self._events_used = 0
-        self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state_received, LOCKSTEP_QOS),
+        self._subs = (LateSubscription(self, BodyState, TOPIC_STATE, self._on_state_received, LOCKSTEP_QOS,
+                                       raw=True),
                       LateSubscription(self, DisturbanceEvent, TOPIC_EVENTS, self._on_event, LOCKSTEP_QOS))
         if controlled:
             self._subs += (LateSubscription(self, FlightControl, TOPIC_CONTROL, self._on_control, LOCKSTEP_QOS),)
@@ -210,8 +235,10 @@ class EstimatorNode(Node):
         if self._closed_loop is not None:
             self._closed_loop.add_event(effective_step)
 
-    def _on_state_received(self, msg: BodyState) -> None:
-        self._held.append(msg)
+    def _on_state_received(self, data: bytes) -> None:
+        values = self._state_layout.decode(data)
+        sec, nanosec, step, status, applied, du, dw, dq, dtheta = (values[i] for i in self._state_fields)
+        self._held.append(_State(sec, nanosec, step, status, applied, (du, dw, dq, dtheta)))
         self._release_held()
 
     def _release_held(self) -> None:
@@ -256,16 +283,16 @@ class EstimatorNode(Node):
         self._check_law(k)
         self._publish_closed_loop()
 
-    def _on_controlled_state(self, msg: BodyState) -> None:
+    def _on_controlled_state(self, msg: _State) -> None:
         if msg.step_index % self._spw:
             return
-        x = (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad)
+        x = msg.deviation
         wingbeat = msg.step_index // self._spw
         self._closed_loop.add_state(msg.step_index, x)
         self._law_memory, out = control_update(self._law, self._law_memory, wingbeat, x)
         self._expected[out.wingbeat_index] = out.unsaturated_rad
         self._check_law(out.wingbeat_index)
-        self._last_stamp = msg.header.stamp
+        self._last_stamp = msg.stamp
         self._publish_closed_loop()
 
     def _publish_closed_loop(self) -> None:
@@ -298,7 +325,7 @@ class EstimatorNode(Node):
         if not wait_acked(publishers, SHUTDOWN_ACK_GUARD_S):
             self.get_logger().warning(f"not every report was acknowledged within {SHUTDOWN_ACK_GUARD_S:g} s")
 
-    def _on_diverged(self, msg: BodyState) -> None:
+    def _on_diverged(self, msg: _State) -> None:
         """The run diverged: the estimate is not converged, whatever the fit said before (the
         last report says so, with the last identified A)."""
         self.diverged_at = msg.step_index
@@ -306,16 +333,16 @@ class EstimatorNode(Node):
                                 "the identified modes are not converged")
         if self._closed_loop is not None:
             if self.last_closed_loop is not None:
-                self._publish_closed_report(self.last_closed_loop, msg.header.stamp)
+                self._publish_closed_report(self.last_closed_loop, msg.stamp)
             return
         if self._last_analysis is not None:
             estimate = self.last_estimate
             self._pub_identified.publish(report_msg(self._last_analysis, self._insect.name,
                                                     StabilityReport.SOURCE_IDENTIFIED, estimate.method,
-                                                    msg.header.stamp, estimate.fit_quality, False,
+                                                    msg.stamp, estimate.fit_quality, False,
                                                     estimate.n_samples))
 
-    def _on_state(self, msg: BodyState) -> None:
+    def _on_state(self, msg: _State) -> None:
         if msg.status == BodyState.STATUS_DIVERGED:
             if self.diverged_at is None:
                 self._on_diverged(msg)
@@ -325,13 +352,13 @@ class EstimatorNode(Node):
             # fill its alignment gaps with stale buffer bytes (insect_sim.graph.cdr)
             self._pub_derivatives.publish(serialize_canonical(report_msg(
                 self._derivative_analysis, self._insect.name, StabilityReport.SOURCE_DERIVATIVES,
-                "derivatives", msg.header.stamp), serialize_message))
+                "derivatives", msg.stamp), serialize_message))
             self._published_derivatives = True
         if self._closed_loop is not None:
             self._on_controlled_state(msg)
             return
         # the deviation from the periodic orbit; the estimator keeps only its identification range
-        self._estimator.add_state(msg.step_index, (msg.du_nd, msg.dw_nd, msg.dq_nd, msg.dtheta_rad))
+        self._estimator.add_state(msg.step_index, msg.deviation)
         if msg.step_index % self._spw != 0 or self._estimator.n_events == 0:
             return
         estimate = self._estimator.estimate()
@@ -346,7 +373,7 @@ class EstimatorNode(Node):
         converged = estimate.converged and self.diverged_at is None
         self._pub_identified.publish(serialize_canonical(report_msg(
             analysis, self._insect.name, StabilityReport.SOURCE_IDENTIFIED, estimate.method,
-            msg.header.stamp, estimate.fit_quality, converged, estimate.n_samples),
+            msg.stamp, estimate.fit_quality, converged, estimate.n_samples),
             serialize_message))
 
 
