@@ -28,7 +28,7 @@ Messages are taken in batches: every ``BATCH_PERIOD_S`` the process takes everyt
 subscription holds (:func:`insect_sim.graph.process.take_queued`) and writes it; no executor
 wakes it per message. Nothing is lost by waiting: the subscriptions are KEEP_ALL, the middleware
 acknowledges a sample once it is in the subscription's queue, and a batch is a few dozen messages
-(docs/recording.md, "Cost").
+(docs/recording.md, "Recorder").
 
 It prints ``recorder: recording FILE`` once it is ready, and ``recorder: subscribed TOPIC
 (TYPE)`` for each topic, so a launcher can wait for it before starting a lock-step run.
