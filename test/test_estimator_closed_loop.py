@@ -50,13 +50,10 @@ def _run(env, bag, **kwargs):
     return result, lines
 
 
-def _law(system):
-    """The controller's law as the nodes build it (graph/control_parameters: the default plant)."""
-    from insect_stability.analysis import analyse_insect
-    from insect_stability.control_law import DEFAULT_PLANT, make_law
-    from insect_sim.dynamics.wingbeat_plant import simulation_plant
-    return make_law(analyse_insect("hoverfly", with_paper_check=False), "paper",
-                    plant=simulation_plant(DEFAULT_PLANT, system, "midpoint"))
+def _law():
+    """The controller's law, by the nodes' function (graph/control_parameters: the default plant)."""
+    from insect_sim.graph.control_parameters import ControlLawValues, build_control_law
+    return build_control_law(ControlLawValues("hoverfly", SPW, load_mode="midpoint")).law
 
 
 def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_path):
@@ -79,7 +76,7 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
 
     # the lock-step is the in-process closed loop's (the estimator reads, never writes, it)
     system = build_setup("hoverfly", SPW, "midpoint").system
-    law = _law(system)
+    law = _law()
     orbit = find_periodic_orbit(system, scheme="coupled", load_mode="midpoint")
     due = {e["at_step"]: [parse_request(list(e["values"]), list(e["values"].values()), DisturbanceLimits(), system,
                                         e["at_step"] * system.dt_s)] for e in SCRIPT}
@@ -115,6 +112,24 @@ def test_estimator_identifies_the_closed_loop_online_as_offline(ros_env, tmp_pat
     assert max(final.relative_difference) < 0.10, list(final.relative_difference)
     design = np.array(final.design_real_uc) + 1j * np.array(final.design_imag_uc)
     np.testing.assert_array_equal(design, offline.design_eigenvalues_uc)
+
+    # the Foxglove layout's closed-loop plot (tools/foxglove): each path one float of the report
+    from support.foxglove import layout, resolve
+    for path in (p["value"] for p in layout()["configById"]["Plot!closed_loop"]["paths"]):
+        topic, rest = path.split(".", 1)
+        assert topic == qualified(TOPIC_CLOSED_LOOP)
+        values = resolve(final, "." + rest)
+        assert len(values) == 1 and isinstance(values[0], float), (path, values)
+    assert len(final.closed_real_uc) == 4           # the four plotted: none left out
+
+    # analyze-bag replays the closed-loop estimator on the bag: every live report, to the bit
+    from insect_sim.cli.analyze_bag import analyse_path
+    c = analyse_path(bag)[0].closed_loop
+    assert (c.verdict, c.matched, c.live_reports, c.law_verified) == ("IDENTICAL", len(reports), len(reports), True)
+    assert (c.last_wingbeat, c.converged_offline) == (final.wingbeat_index, final.converged)
+    # with another law than the run's (another input weight) it says so
+    other = analyse_path(bag, law_values={"input_weight_scale": 10.0})[0].closed_loop
+    assert other.verdict == "DIFFERENT" and not other.law_verified and other.max_design_relative_difference > 0.01
 
 
 def test_estimator_told_another_law_says_so(ros_env, tmp_path):
