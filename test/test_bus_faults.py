@@ -397,12 +397,19 @@ def test_a_recorder_stopped_past_a_writers_history_holds_the_graph_and_records_e
     import sys
 
     sys.path.insert(0, "test/bus_tools")
-    from reader import LONG_LEASE_PROFILE
+    from reader import UDP_LOOPBACK_LONG_LEASE_PROFILE
 
     from mcap_ros2.reader import read_ros2_messages
-    profile = tmp_path / "long_lease.xml"
-    profile.write_text(LONG_LEASE_PROFILE)
-    env = {**ros_env, "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
+    # UDP on the loopback only, no shared memory: Fast DDS's shared-memory transport checks that
+    # a port's listener is alive (healthy_check_timeout_ms, 1 s by default) and does not write to
+    # a port that failed the check again, so a process SIGSTOPped for longer can stay deaf after
+    # SIGCONT (seen under load: the graph waited on the continued recorder for good). This test is
+    # about the writers' histories, not that transport. rmw_fastrtps replaces the transports with
+    # its own (SHM + loopback UDP) when the discovery range is LOCALHOST, hence SUBNET here with
+    # the profile's interface allow-list of 127.0.0.1.
+    profile = tmp_path / "udp_long_lease.xml"
+    profile.write_text(UDP_LOOPBACK_LONG_LEASE_PROFILE)
+    env = {**ros_env, "FASTDDS_DEFAULT_PROFILES_FILE": str(profile), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
     steps, bag = 5000 + 64 * SPW, tmp_path / "run.mcap"
     specs = hover_graph("hoverfly", SPW, steps, [], record=str(bag), estimator=False, step_timeout_s=HANG_GUARD_S)
     lines = []

@@ -37,6 +37,33 @@ LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 </dds>
 """
 
+#: LONG_LEASE_PROFILE on UDPv4 over the loopback only (no shared-memory transport; Fast DDS 3
+#: XML profiles, transport_descriptors and interfaceWhiteList)
+UDP_LOOPBACK_LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="udp_long_lease" is_default_profile="true">
+      <rtps>
+        <userTransports><transport_id>udp_loopback</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>300</sec></leaseDuration>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+"""
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser()
