@@ -415,6 +415,9 @@ add('launch-record-missing-dir', (*LAUNCH, '--record', '{tmp}/nodir/run.mcap'),
 add('launch-record-unwritable', (*LAUNCH, '--record', '/proc/run.mcap'), r'--record /proc/run\.mcap: ')
 add('launch-record-existing', (*LAUNCH, '--record', '{tmp}/old.mcap'),
     r'--record {tmp}/old\.mcap: exists \(use --force to replace it\)', existing=('old.mcap',))
+add('launch-wingbeats-shorter-than-the-script', (*LAUNCH, '--wingbeats', '12'),
+    r"--wingbeats 12: the scripted disturbance 'identification segment 2: [^']*': at_step 2624 is after the end "
+    r"of the run \(max_steps 768\); the four segments of 40 wingbeats need --wingbeats 161 or more")
 add('launch-unknown-insect', (*LAUNCH, '--insect', 'nosuchinsect'), r"unknown insect 'nosuchinsect'")
 add('launch-controller-bogus', (*LAUNCH, '--controller', 'pid'), r"--controller: invalid choice: 'pid'")
 for value, reason in (('0', 'at least 1'), ('9', 'at most 8'), ('x', 'not an integer')):

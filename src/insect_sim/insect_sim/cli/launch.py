@@ -97,12 +97,29 @@ def check_options(args) -> dict:
         raise TrimError(f"{args.insect}: {trim.message}")
     if not 0 < args.amplitude <= 0.05:
         raise UsageError(f"--amplitude: must be in (0, 0.05] (the linear range), got {args.amplitude:g}")
+    check_script(*plan(args), args)
     options = controller_options(args)
     if args.record:
         if args.single_process:
             raise UsageError("--record: needs separate processes (drop --single-process)")
         check_output_file(args.record, "--record", force=args.overwrite)
     return options
+
+
+def check_script(script, max_steps: int, args) -> None:
+    """The dynamics node's check of each scripted disturbance's step (check_at_step), here before
+    any process starts: a run shorter than the script is refused, not cut short by the node."""
+    from insect_sim.dynamics.disturbance_requests import check_at_step
+    from insect_sim.dynamics.disturbances import DisturbanceError
+    for event in script:
+        try:
+            check_at_step(event["at_step"], 0, max_steps)
+        except DisturbanceError as error:
+            segments = 1 + 4 * args.segment_wingbeats
+            raise UsageError(f"--wingbeats {max_steps // args.steps_per_wingbeat}: the scripted disturbance "
+                             f"'{event['description']}': {error}; the four segments of {args.segment_wingbeats} "
+                             f"wingbeats need --wingbeats {segments} or more (or a smaller --segment-wingbeats, "
+                             f"or --no-disturbances)") from None
 
 
 def controller_options(args) -> dict:
