@@ -302,12 +302,7 @@ def test_no_stall_report_while_the_dynamics_node_waits_for_a_dead_readers_acknow
                         step_timeout_s=HANG_GUARD_S)
     guards = (*ros_param("startup_timeout_s", HANG_GUARD_S), *ros_param("shutdown_ack_timeout_s", ack_s))
     specs = [s if s.name != "dynamics" else type(s)(s.name, s.argv + guards, s.ends_run, s.stop_last) for s in specs]
-    lines = []
-    launcher = Launcher(specs, env=ros_env, echo=lines.append, stall_timeout_s=stall_s, stop_timeout_s=HANG_GUARD_S)
-    box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
-                              daemon=True)
-    thread.start()
+    launcher, lines, thread, box = _launch_in_thread(specs, ros_env, stall_s)
     try:
         while not re.search(r"(?m)^at \d+", reader.output()):
             assert thread.is_alive(), (box["result"].message, lines[-10:])   # the run ended before
@@ -321,6 +316,18 @@ def test_no_stall_report_while_the_dynamics_node_waits_for_a_dead_readers_acknow
     assert result.exit_code == 0, (result.message, lines[-10:])
     # the wait was there and longer than the stall timeout: the node gave up on the dead reader
     assert any(f"not every subscriber acknowledged within {ack_s}" in line for line in lines), lines[-10:]
+
+
+def _launch_in_thread(specs, env, stall_timeout_s):
+    """Run the graph's Launcher in a daemon thread; returns (launcher, its lines, the thread, the
+    box its result goes into under "result")."""
+    lines, box = [], {}
+    launcher = Launcher(specs, env=env, echo=lines.append, stall_timeout_s=stall_timeout_s,
+                        stop_timeout_s=HANG_GUARD_S)
+    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
+                              daemon=True)
+    thread.start()
+    return launcher, lines, thread, box
 
 
 #: more body states than a stalled reader's and the writer's keep-all histories hold together
@@ -338,13 +345,7 @@ def _slow_reader_run(ros_env, child_process, steps, step_timeout_s, stall_timeou
                            "--stall", "--last-step", str(steps))
     specs = hover_graph("hoverfly", SPW, steps, [], estimator=False, extra_state_subscribers=1,
                         step_timeout_s=step_timeout_s)
-    lines = []
-    launcher = Launcher(specs, env=ros_env, echo=lines.append, stall_timeout_s=stall_timeout_s,
-                        stop_timeout_s=HANG_GUARD_S)
-    box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
-                              daemon=True)
-    thread.start()
+    launcher, lines, thread, box = _launch_in_thread(specs, ros_env, stall_timeout_s)
     return reader, lines, thread, box, launcher
 
 
@@ -397,7 +398,7 @@ def test_a_recorder_stopped_past_a_writers_history_holds_the_graph_and_records_e
     import sys
 
     sys.path.insert(0, "test/bus_tools")
-    from reader import UDP_LOOPBACK_LONG_LEASE_PROFILE
+    from reader import long_lease_profile
 
     from mcap_ros2.reader import read_ros2_messages
     # UDP on the loopback only, no shared memory: Fast DDS's shared-memory transport checks that
@@ -408,16 +409,11 @@ def test_a_recorder_stopped_past_a_writers_history_holds_the_graph_and_records_e
     # its own (SHM + loopback UDP) when the discovery range is LOCALHOST, hence SUBNET here with
     # the profile's interface allow-list of 127.0.0.1.
     profile = tmp_path / "udp_long_lease.xml"
-    profile.write_text(UDP_LOOPBACK_LONG_LEASE_PROFILE)
+    profile.write_text(long_lease_profile(udp_loopback_only=True))
     env = {**ros_env, "FASTDDS_DEFAULT_PROFILES_FILE": str(profile), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
     steps, bag = 5000 + 64 * SPW, tmp_path / "run.mcap"
     specs = hover_graph("hoverfly", SPW, steps, [], record=str(bag), estimator=False, step_timeout_s=HANG_GUARD_S)
-    lines = []
-    launcher = Launcher(specs, env=env, echo=lines.append, stall_timeout_s=HANG_GUARD_S, stop_timeout_s=HANG_GUARD_S)
-    box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("result", launcher.run(timeout_s=HANG_GUARD_S)),
-                              daemon=True)
-    thread.start()
+    launcher, lines, thread, box = _launch_in_thread(specs, env, HANG_GUARD_S)
     recorder = None
     try:
         while thread.is_alive() and (launcher.heartbeat is None or launcher.heartbeat.steps < SPW):

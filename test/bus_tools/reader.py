@@ -19,40 +19,29 @@ from __future__ import annotations
 import argparse
 import sys
 
-#: a Fast DDS default participant profile with a 300 s lease: peers keep a killed participant's
-#: endpoints matched for that long (Fast DDS 3 XML profiles, rtps/builtin/discovery_config)
-LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<dds xmlns="http://www.eprosima.com">
-  <profiles>
-    <participant profile_name="long_lease" is_default_profile="true">
-      <rtps>
-        <builtin>
-          <discovery_config>
-            <leaseDuration><sec>300</sec></leaseDuration>
-          </discovery_config>
-        </builtin>
-      </rtps>
-    </participant>
-  </profiles>
-</dds>
-"""
-
-#: LONG_LEASE_PROFILE on UDPv4 over the loopback only (no shared-memory transport; Fast DDS 3
-#: XML profiles, transport_descriptors and interfaceWhiteList)
-UDP_LOOPBACK_LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<dds xmlns="http://www.eprosima.com">
-  <profiles>
+def long_lease_profile(udp_loopback_only: bool = False) -> str:
+    """A Fast DDS default participant profile with a 300 s lease: peers keep a killed
+    participant's endpoints matched for that long (Fast DDS 3 XML profiles,
+    rtps/builtin/discovery_config). ``udp_loopback_only``: UDPv4 over 127.0.0.1 and no
+    shared-memory transport (transport_descriptors, interfaceWhiteList, useBuiltinTransports)."""
+    transports = rtps = ""
+    if udp_loopback_only:
+        transports = """
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>udp_loopback</transport_id>
         <type>UDPv4</type>
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
       </transport_descriptor>
-    </transport_descriptors>
-    <participant profile_name="udp_long_lease" is_default_profile="true">
-      <rtps>
+    </transport_descriptors>"""
+        rtps = """
         <userTransports><transport_id>udp_loopback</transport_id></userTransports>
-        <useBuiltinTransports>false</useBuiltinTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>"""
+    return f"""<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com">
+  <profiles>{transports}
+    <participant profile_name="long_lease" is_default_profile="true">
+      <rtps>{rtps}
         <builtin>
           <discovery_config>
             <leaseDuration><sec>300</sec></leaseDuration>
@@ -64,6 +53,8 @@ UDP_LOOPBACK_LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 </dds>
 """
 
+
+LONG_LEASE_PROFILE = long_lease_profile()
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser()
