@@ -60,13 +60,25 @@ data_inputs() {
       ! -name package.xml ! -path "src/$pkg/resource/$pkg" | LC_ALL=C sort
   done
 }
-# The prefix of a ROS install on AMENT_PREFIX_PATH, other than this venv, that has tf2_msgs.
+# Whether this venv's Python, without PYTHONPATH (as the check below and the nodes run), imports
+# tf2_msgs from under the prefix $1. A prefix whose tf2_msgs it cannot import (another venv, a ROS
+# install for another Python) does not count: building vendor/tf2_msgs is then what works.
+tf2_msgs_importable_from() {
+  local file prefix
+  [ -x "$venv/bin/python" ] && prefix=$(cd "$1" 2>/dev/null && pwd -P) || return 1
+  file=$(env -u PYTHONPATH "$venv/bin/python" -c \
+    'import os, tf2_msgs.msg; print(os.path.realpath(tf2_msgs.msg.__file__))' 2>/dev/null) || return 1
+  case "$file" in "$prefix"/*) return 0 ;; esac
+  return 1
+}
+# The prefix of a ROS install on AMENT_PREFIX_PATH, other than this venv, that has tf2_msgs and
+# whose tf2_msgs this venv's Python imports.
 ros_tf2_msgs_prefix() {
   local dir
   local IFS=:
   for dir in ${AMENT_PREFIX_PATH:-}; do
     [ -n "$dir" ] && [ "$(cd "$dir" 2>/dev/null && pwd -P)" != "$(cd "$venv" 2>/dev/null && pwd -P)" ] || continue
-    if [ -f "$dir/share/ament_index/resource_index/packages/tf2_msgs" ]; then
+    if [ -f "$dir/share/ament_index/resource_index/packages/tf2_msgs" ] && tf2_msgs_importable_from "$dir"; then
       printf '%s\n' "$dir"; return 0
     fi
   done
