@@ -316,6 +316,7 @@ def bench_recorder(args: argparse.Namespace) -> int:
             'baseline_wall_s': overhead.baseline_s, 'recorded_wall_s': overhead.recorded_s,
             'overhead_fraction': overhead.overhead_fraction,
             'wall_overhead_fraction': overhead.wall_overhead_fraction,
+            'pair_overhead_fractions': overhead.pair_fractions,
         }
     if args.json:
         print(json.dumps(summary))
@@ -345,6 +346,9 @@ def bench_recorder(args: argparse.Namespace) -> int:
         print(f'recording overhead: {100 * overhead.overhead_fraction:+.1f} % of the lock-step time '
               f'(aim < 10 %); {100 * overhead.wall_overhead_fraction:+.1f} % of the wall time '
               '(includes the recorder\'s start-up and finalisation)')
+        pairs = overhead.pair_fractions
+        print(f'each pair (without, then with): {", ".join(f"{100 * f:+.1f}" for f in pairs)} % '
+              f'(range {100 * (max(pairs) - min(pairs)):.1f} points: one run of this machine scatters that much)')
     return 0
 
 
@@ -359,6 +363,16 @@ class OverheadResult:
     def wall_overhead_fraction(self) -> float:
         """median(recorded) / median(baseline) - 1 of the calls' wall times."""
         return statistics.median(self.recorded_s) / statistics.median(self.baseline_s) - 1.0
+
+    @property
+    def pair_fractions(self) -> list[float]:
+        """recorded / baseline - 1 of each alternating pair (lock-step times if every call
+        returned one, else wall times): the scatter behind the medians."""
+        if self.baseline_lockstep_s and self.recorded_lockstep_s:
+            pairs = zip(self.baseline_lockstep_s, self.recorded_lockstep_s)
+        else:
+            pairs = zip(self.baseline_s, self.recorded_s)
+        return [recorded / baseline - 1.0 for baseline, recorded in pairs]
 
     @property
     def overhead_fraction(self) -> float:
