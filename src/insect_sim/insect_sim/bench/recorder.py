@@ -364,24 +364,25 @@ class OverheadResult:
         """median(recorded) / median(baseline) - 1 of the calls' wall times."""
         return statistics.median(self.recorded_s) / statistics.median(self.baseline_s) - 1.0
 
+    def _compared_s(self) -> tuple[list[float], list[float]]:
+        """(baseline, recorded) times the figures compare: the lock-step times the callable
+        returned, if every call returned one, else the wall times."""
+        if self.baseline_lockstep_s and self.recorded_lockstep_s:
+            return self.baseline_lockstep_s, self.recorded_lockstep_s
+        return self.baseline_s, self.recorded_s
+
     @property
     def pair_fractions(self) -> list[float]:
-        """recorded / baseline - 1 of each alternating pair (lock-step times if every call
-        returned one, else wall times): the scatter behind the medians."""
-        if self.baseline_lockstep_s and self.recorded_lockstep_s:
-            pairs = zip(self.baseline_lockstep_s, self.recorded_lockstep_s)
-        else:
-            pairs = zip(self.baseline_s, self.recorded_s)
-        return [recorded / baseline - 1.0 for baseline, recorded in pairs]
+        """recorded / baseline - 1 of each alternating pair: the scatter behind the medians."""
+        return [recorded / baseline - 1.0 for baseline, recorded in zip(*self._compared_s())]
 
     @property
     def overhead_fraction(self) -> float:
         """Lock-step overhead of recording: from the lock-step times the callable returned (if
         it did), else from the wall times; median(recorded) / median(baseline) - 1; the aim is
         < 0.10."""
-        if self.baseline_lockstep_s and self.recorded_lockstep_s:
-            return statistics.median(self.recorded_lockstep_s) / statistics.median(self.baseline_lockstep_s) - 1.0
-        return self.wall_overhead_fraction
+        baseline, recorded = self._compared_s()
+        return statistics.median(recorded) / statistics.median(baseline) - 1.0
 
 
 def measure_lockstep_overhead(run_graph_callable, repeat: int = 3,
